@@ -1,0 +1,227 @@
+//! Equations of motion of the Jeffcott rotor on two MR dampers (SPEC §3).
+//!
+//! State x = (y, z, ẏ, ż, y_D, z_D). The journal is massless, so its velocity
+//! w = (ẏ_D, ż_D) is not a state: the two journal equations are solved for it
+//! inside every right-hand side.
+//!
+//! Those equations read b_M w − 2F(w) = b, with b collecting the known terms.
+//! −F is the gradient of a convex dissipation potential (the load per angle grows
+//! with the squeeze rate), so the left side is the gradient of a strongly convex
+//! function. Newton's direction is then a descent direction of that function and
+//! an exact line search along it (the slope d·G is monotone in the step) makes
+//! the solve globally convergent, even across the near-jump of the film force
+//! between the locked core and the yielded film.
+
+use crate::error::{MrsfdError, Result};
+use crate::film::{Film, FilmForce, FilmQuadrature};
+use crate::model::{FilmModel, Model};
+use std::cell::Cell;
+
+/// Inputs of the right-hand side that come from the schedules.
+#[derive(Debug, Clone, Copy)]
+pub struct Drive {
+    /// ϑ + ψ: rotation angle plus unbalance phase.
+    pub unbalance_angle: f64,
+    pub speed: f64,
+    pub acceleration: f64,
+    pub current: f64,
+}
+
+/// Work counters (Cell: the right-hand side is called through `Fn` closures).
+#[derive(Debug, Default)]
+pub struct Counters {
+    pub rhs: Cell<u64>,
+    pub film: Cell<u64>,
+    pub newton: Cell<u64>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Rotordynamics {
+    mass: f64,
+    shaft_stiffness: f64,
+    cage_stiffness_both: f64,
+    disc_damping: f64,
+    material_damping: f64,
+    eccentricity: f64,
+    weight: f64,
+    support: FilmModel,
+    film: Option<Film>,
+}
+
+/// Rotate by +90°: rot(a) = (−a_z, a_y).
+#[inline]
+fn rot(a: [f64; 2]) -> [f64; 2] {
+    [-a[1], a[0]]
+}
+
+impl Rotordynamics {
+    pub fn new(model: &Model, quadrature: FilmQuadrature) -> Result<Self> {
+        model.validate()?;
+        let r = &model.rotor;
+        Ok(Rotordynamics {
+            mass: r.disc_mass_kg,
+            shaft_stiffness: r.shaft_stiffness_n_per_m,
+            cage_stiffness_both: 2.0 * r.cage_spring_stiffness_n_per_m,
+            disc_damping: r.external_damping_n_s_per_m,
+            material_damping: model.material_damping(),
+            eccentricity: r.unbalance_eccentricity_m,
+            weight: r.disc_mass_kg * r.gravity_m_per_s2,
+            support: model.damper.film_model,
+            film: Film::new(model, quadrature)?,
+        })
+    }
+
+    pub fn film(&self) -> Option<&Film> {
+        self.film.as_ref()
+    }
+
+    pub fn is_rigid(&self) -> bool {
+        self.support == FilmModel::Rigid
+    }
+
+    /// Static equilibrium: journal centred by the spring preload, disc sagging m g / k.
+    pub fn static_state(&self) -> [f64; 6] {
+        [0.0, -self.weight / self.shaft_stiffness, 0.0, 0.0, 0.0, 0.0]
+    }
+
+    /// Journal velocity w solving the journal equations of SPEC §3, starting from `guess`.
+    pub fn journal_velocity(
+        &self,
+        x: &[f64; 6],
+        drive: &Drive,
+        guess: [f64; 2],
+        counters: &Counters,
+    ) -> Result<[f64; 2]> {
+        let (r, v, rd) = ([x[0], x[1]], [x[2], x[3]], [x[4], x[5]]);
+        let bm = self.material_damping;
+        let rel = rot([r[0] - rd[0], r[1] - rd[1]]);
+        // b = b_M v − k (r_D − r) − 2 k_D r_D − ω b_M rot(r − r_D) + (0, m g).
+        let mut b = [0.0; 2];
+        for i in 0..2 {
+            b[i] = bm * v[i] - self.shaft_stiffness * (rd[i] - r[i]) - self.cage_stiffness_both * rd[i]
+                - drive.speed * bm * rel[i];
+        }
+        b[1] += self.weight;
+
+        let film = match (&self.film, self.support) {
+            (_, FilmModel::Rigid) => return Ok([0.0, 0.0]),
+            (None, _) => return Ok([b[0] / bm, b[1] / bm]),
+            (Some(f), _) => f,
+        };
+
+        let eval = |w: [f64; 2]| -> Result<([f64; 2], FilmForce)> {
+            counters.film.set(counters.film.get() + 1);
+            let f = film.force(drive.current, rd, w)?;
+            let g = [
+                bm * w[0] - 2.0 * f.force[0] - b[0],
+                bm * w[1] - 2.0 * f.force[1] - b[1],
+            ];
+            Ok((g, f))
+        };
+
+        let scale = b[0].abs().max(b[1].abs()) / bm;
+        let mut w = guess;
+        let (mut g, mut f) = eval(w)?;
+        for iteration in 1..=60 {
+            counters.newton.set(counters.newton.get() + 1);
+            // Newton direction d = −J⁻¹ G with J = b_M I − 2 ∂F/∂w (symmetric positive definite).
+            let j00 = bm - 2.0 * f.jacobian[0][0];
+            let j01 = -2.0 * f.jacobian[0][1];
+            let j11 = bm - 2.0 * f.jacobian[1][1];
+            let det = j00 * j11 - j01 * j01;
+            let d = [
+                -(j11 * g[0] - j01 * g[1]) / det,
+                -(j00 * g[1] - j01 * g[0]) / det,
+            ];
+            let size = d[0].abs().max(d[1].abs());
+            let tol = 1e-12 * w[0].abs().max(w[1].abs()) + 1e-14 * scale + 1e-16;
+            if size <= tol {
+                return Ok([w[0] + d[0], w[1] + d[1]]);
+            }
+            let slope0 = d[0] * g[0] + d[1] * g[1];
+            let trial = [w[0] + d[0], w[1] + d[1]];
+            let (g1, f1) = eval(trial)?;
+            let slope1 = d[0] * g1[0] + d[1] * g1[1];
+            if slope1 <= 0.0 || slope0 >= 0.0 {
+                w = trial;
+                g = g1;
+                f = f1;
+                continue;
+            }
+            // The potential's minimum along d lies in (0, 1): find where d·G = 0
+            // (Illinois regula falsi; the slope is monotone in s).
+            let (mut s_lo, mut p_lo, mut s_hi, mut p_hi) = (0.0, slope0, 1.0, slope1);
+            let mut side = 0;
+            let mut best = (trial, g1, f1);
+            for _ in 0..40 {
+                let s = (s_lo * p_hi - s_hi * p_lo) / (p_hi - p_lo);
+                let ws = [w[0] + s * d[0], w[1] + s * d[1]];
+                let (gs, fs) = eval(ws)?;
+                let ps = d[0] * gs[0] + d[1] * gs[1];
+                best = (ws, gs, fs);
+                if ps.abs() <= 1e-3 * (-slope0) || (s_hi - s_lo) <= 1e-9 {
+                    break;
+                }
+                if ps < 0.0 {
+                    s_lo = s;
+                    p_lo = ps;
+                    if side == -1 {
+                        p_hi *= 0.5;
+                    }
+                    side = -1;
+                } else {
+                    s_hi = s;
+                    p_hi = ps;
+                    if side == 1 {
+                        p_lo *= 0.5;
+                    }
+                    side = 1;
+                }
+            }
+            w = best.0;
+            g = best.1;
+            f = best.2;
+            if iteration == 60 {
+                break;
+            }
+        }
+        Err(MrsfdError::JournalVelocity {
+            time_s: f64::NAN,
+            iterations: 60,
+            residual: g[0].hypot(g[1]),
+        })
+    }
+
+    /// dx/dt and the journal velocity w for state x (SPEC §3 disc equations).
+    pub fn derivative(
+        &self,
+        x: &[f64; 6],
+        drive: &Drive,
+        guess: [f64; 2],
+        counters: &Counters,
+    ) -> Result<([f64; 6], [f64; 2])> {
+        counters.rhs.set(counters.rhs.get() + 1);
+        let w = self.journal_velocity(x, drive, guess, counters)?;
+        let (r, v, rd) = ([x[0], x[1]], [x[2], x[3]], [x[4], x[5]]);
+        let bm = self.material_damping;
+        let rel = rot([r[0] - rd[0], r[1] - rd[1]]);
+        let (sn, cs) = drive.unbalance_angle.sin_cos();
+        let w2 = drive.speed * drive.speed;
+        let unbalance = [
+            self.mass * self.eccentricity * (w2 * cs + drive.acceleration * sn),
+            self.mass * self.eccentricity * (w2 * sn - drive.acceleration * cs),
+        ];
+        let mut dx = [0.0; 6];
+        for i in 0..2 {
+            let force = -(self.disc_damping + bm) * v[i] + bm * w[i]
+                - self.shaft_stiffness * (r[i] - rd[i])
+                + drive.speed * bm * rel[i]
+                + unbalance[i];
+            dx[i] = v[i];
+            dx[2 + i] = force / self.mass;
+            dx[4 + i] = w[i];
+        }
+        dx[3] -= self.weight / self.mass;
+        Ok((dx, w))
+    }
+}

@@ -1,0 +1,82 @@
+//! Errors of the core. Each says what happened and, where it helps, what to do.
+
+use thiserror::Error;
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum MrsfdError {
+    /// A model, schedule or option field outside its allowed range.
+    #[error("invalid {field}: {value} (allowed: {allowed})")]
+    InvalidInput {
+        field: String,
+        value: String,
+        allowed: String,
+    },
+
+    /// The journal reached the damper ring (h ≤ 0 somewhere on the circumference).
+    #[error(
+        "journal touches the damper ring at t = {time_s:.6} s: journal at \
+         (y_D, z_D) = ({y_d_m:.6e}, {z_d_m:.6e}) m, |r_D| = {radius_m:.6e} m ≥ clearance {clearance_m:.6e} m"
+    )]
+    Contact {
+        time_s: f64,
+        y_d_m: f64,
+        z_d_m: f64,
+        radius_m: f64,
+        clearance_m: f64,
+    },
+
+    /// The journal-velocity equation (SPEC §3, last two equations) had no converged solution.
+    #[error("journal velocity did not converge at t = {time_s:.6} s after {iterations} Newton iterations (residual {residual:.3e} N)")]
+    JournalVelocity {
+        time_s: f64,
+        iterations: usize,
+        residual: f64,
+    },
+
+    /// The time integrator failed.
+    #[error("time integration failed at t = {time_s:.6} s: {reason}. Try a looser tolerance or a larger max_steps.")]
+    Solver { time_s: f64, reason: String },
+
+    /// The periodic steady-state solver (shooting) did not converge.
+    #[error("periodic orbit at {speed_rad_s} rad/s did not converge: {reason}. Try initial = \"rest\".")]
+    PeriodicOrbit { speed_rad_s: f64, reason: String },
+}
+
+impl MrsfdError {
+    pub fn invalid(field: &str, value: impl ToString, allowed: &str) -> Self {
+        MrsfdError::InvalidInput {
+            field: field.to_string(),
+            value: value.to_string(),
+            allowed: allowed.to_string(),
+        }
+    }
+}
+
+pub type Result<T> = std::result::Result<T, MrsfdError>;
+
+/// Check that `value` is finite and strictly positive.
+pub fn positive(field: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(MrsfdError::invalid(field, value, "a finite number > 0"))
+    }
+}
+
+/// Check that `value` is finite and ≥ 0.
+pub fn non_negative(field: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(MrsfdError::invalid(field, value, "a finite number ≥ 0"))
+    }
+}
+
+/// Check that `value` is finite.
+pub fn finite(field: &str, value: f64) -> Result<()> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(MrsfdError::invalid(field, value, "a finite number"))
+    }
+}

@@ -1,0 +1,596 @@
+//! Film force of one MR squeeze film damper (SPEC §4): short damper, cavitated,
+//! biviscous oil whose knee stress follows the local magnetic field.
+//!
+//! The axial problem is solved in closed form. Write ζ = Z/κ with
+//! κ = τ_C h² / (12 η q), q = −ḣ > 0, and u = −p' h / (2 τ_C) (u = 1 on the core
+//! border, eq. (4)). Then eq. (1) is u = ζ/(2ε) and eq. (2), integrated once,
+//! becomes ζ = g(u) = 2u − 3β + β/u² with ε = η/η_C, β = 1 − ε. The load per unit
+//! arc, W = ∫₀^{L/2} p dZ = −∫ Z p' dZ, is then a function of the single number
+//! A = L/(2κ) = 6 η q L / (τ_C h²):
+//!
+//!   W    = η q L³/(2h³) · r₁(A),  r₁ = 6Φ/A³,  Φ(A)  = ∫₀^A ζ u dζ
+//!   ∂W/∂q = η L³/(2h³) · r₂(A),   r₂ = 6Φ₂/A³, Φ₂(A) = ∫₀^A ζ² u'(ζ) dζ
+//!
+//! r₁ = r₂ = 1 is the Newtonian damper, r₁ = r₂ = 1/ε the all-core damper.
+//! Across the core border (A = 2ε) Φ is C¹ but the root u − 1 grows like √(A − 2ε),
+//! so the arc is split there and the yielded part is mapped by a cosine
+//! substitution that makes the integrand smooth at both ends.
+
+use crate::error::{MrsfdError, Result};
+use crate::model::{FilmModel, Model, VACUUM_PERMEABILITY};
+use gauss_quad::GaussLegendre;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// Force of one damper on the journal and its Jacobian with respect to the
+/// journal velocity, `jacobian[i][j] = ∂F_i/∂v_j` (symmetric, negative semi-definite).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilmForce {
+    pub force: [f64; 2],
+    pub jacobian: [[f64; 2]; 2],
+}
+
+impl FilmForce {
+    pub const ZERO: FilmForce = FilmForce {
+        force: [0.0; 2],
+        jacobian: [[0.0; 2]; 2],
+    };
+}
+
+/// Numbers of quadrature points over the squeezed half circle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FilmQuadrature {
+    /// Gauss–Legendre points over the yielded (or whole) arc, after the cosine map.
+    pub arc_points: usize,
+    /// Gauss–Legendre points over each all-core strip at the ends of the arc.
+    pub edge_points: usize,
+}
+
+impl Default for FilmQuadrature {
+    fn default() -> Self {
+        FilmQuadrature {
+            arc_points: 24,
+            edge_points: 4,
+        }
+    }
+}
+
+impl FilmQuadrature {
+    pub fn validate(&self) -> Result<()> {
+        if !(4..=400).contains(&self.arc_points) {
+            return Err(MrsfdError::invalid(
+                "film_quadrature.arc_points",
+                self.arc_points,
+                "an integer from 4 to 400",
+            ));
+        }
+        if !(1..=64).contains(&self.edge_points) {
+            return Err(MrsfdError::invalid(
+                "film_quadrature.edge_points",
+                self.edge_points,
+                "an integer from 1 to 64",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A flow law of the oil in the thin slot, reduced to the load ratios (r₁, r₂) of A.
+pub trait FlowLaw {
+    /// (r₁, r₂) at A = 6 η q L / (τ_C h²).
+    fn load_ratios(&self, a: f64) -> (f64, f64);
+    /// A at which the core just fills the damper (Z_C = L/2); None if there is no core border.
+    fn core_border(&self) -> Option<f64>;
+    /// True if the load stays finite as q → 0⁺ (a yield stress without a core flow).
+    fn jumps_at_arc_ends(&self) -> bool;
+}
+
+/// τ_y = 0: p' = 12 η ḣ Z / h³.
+#[derive(Debug, Clone, Copy)]
+pub struct Newtonian;
+
+impl FlowLaw for Newtonian {
+    fn load_ratios(&self, _a: f64) -> (f64, f64) {
+        (1.0, 1.0)
+    }
+    fn core_border(&self) -> Option<f64> {
+        None
+    }
+    fn jumps_at_arc_ends(&self) -> bool {
+        false
+    }
+}
+
+/// The bilinear oil of SPEC §4, ε = η/η_C.
+#[derive(Debug, Clone, Copy)]
+pub struct Biviscous {
+    pub epsilon: f64,
+    gauss8: [(f64, f64); 8],
+}
+
+/// η_C → ∞ (ε = 0): a rigid plug below the yield stress.
+#[derive(Debug, Clone, Copy)]
+pub struct Bingham {
+    inner: Biviscous,
+}
+
+impl Biviscous {
+    pub fn new(epsilon: f64) -> Self {
+        let rule = GaussLegendre::new(8.try_into().unwrap());
+        let mut gauss8 = [(0.0, 0.0); 8];
+        for (slot, (x, w)) in gauss8.iter_mut().zip(rule.iter()) {
+            // Map [-1, 1] to [0, 1].
+            *slot = (0.5 * (x + 1.0), 0.5 * w);
+        }
+        Biviscous { epsilon, gauss8 }
+    }
+
+    /// v = u_L − 1 ≥ 0 solving g(1 + v) − 2ε = d, i.e. the cubic
+    /// F(v) = 2v³ + (3 + ε − d)v² + 2(ε − d)v − d = 0, written about the core
+    /// border so that the near-double root at small flow costs no digits.
+    /// Newton from an upper bound converges monotonically (F is convex there).
+    pub fn core_border_offset(&self, d: f64) -> f64 {
+        let eps = self.epsilon;
+        if d <= 0.0 {
+            return 0.0;
+        }
+        // G(v) > 2v − 1 gives the bound (d + 1)/2; dropping 2v³ from F gives a
+        // quadratic whose root is also an upper bound (valid for d < 3).
+        let mut v = 0.5 * (d + 1.0);
+        if d < 3.0 {
+            let a = 3.0 + eps - d;
+            let b = 2.0 * (eps - d);
+            let disc = (b * b + 4.0 * a * d).sqrt();
+            let vq = if b >= 0.0 {
+                2.0 * d / (b + disc)
+            } else {
+                (disc - b) / (2.0 * a)
+            };
+            v = v.min(vq);
+        }
+        for _ in 0..60 {
+            let f = ((2.0 * v + (3.0 + eps - d)) * v + 2.0 * (eps - d)) * v - d;
+            if f <= 0.0 {
+                break;
+            }
+            let df = (6.0 * v + 2.0 * (3.0 + eps - d)) * v + 2.0 * (eps - d);
+            let step = f / df;
+            v -= step;
+            if step <= 1e-16 * v {
+                break;
+            }
+        }
+        v
+    }
+
+    /// ∫₁^{1+v} u g g' du and ∫₁^{1+v} g² du (the yielded parts of Φ and Φ₂).
+    fn yielded_integrals(&self, v: f64) -> (f64, f64) {
+        let eps = self.epsilon;
+        let beta = 1.0 - eps;
+        if v <= 0.5 {
+            // Written in v so that no term cancels near the core border.
+            let mut i1 = 0.0;
+            let mut i2 = 0.0;
+            for &(x, w) in &self.gauss8 {
+                let s = v * x;
+                let u = 1.0 + s;
+                let g = 2.0 * eps + s * (2.0 * eps + (3.0 + eps) * s + 2.0 * s * s) / (u * u);
+                let dg = 2.0 * (eps + s * (3.0 + s * (3.0 + s))) / (u * u * u);
+                i1 += w * u * g * dg;
+                i2 += w * g * g;
+            }
+            (i1 * v, i2 * v)
+        } else {
+            let u = 1.0 + v;
+            let ln_u = v.ln_1p();
+            let b2 = beta * beta;
+            let p = |u: f64, ln_u: f64| {
+                (4.0 / 3.0) * u * u * u - 3.0 * beta * u * u - 2.0 * beta * ln_u - 6.0 * b2 / u
+                    + (2.0 / 3.0) * b2 / (u * u * u)
+            };
+            let q = |u: f64, ln_u: f64| {
+                (4.0 / 3.0) * u * u * u + 9.0 * b2 * u - b2 / (3.0 * u * u * u) - 6.0 * beta * u * u
+                    + 4.0 * beta * ln_u
+                    + 6.0 * b2 / u
+            };
+            (p(u, ln_u) - p(1.0, 0.0), q(u, ln_u) - q(1.0, 0.0))
+        }
+    }
+}
+
+impl FlowLaw for Biviscous {
+    fn load_ratios(&self, a: f64) -> (f64, f64) {
+        let eps = self.epsilon;
+        let a_core = 2.0 * eps;
+        if a <= a_core {
+            let r = 1.0 / eps;
+            return (r, r);
+        }
+        if a > 1e12 {
+            // Newtonian asymptote, r₁ = 1 + 9β/(2A) + O(A⁻²).
+            return (1.0 + 4.5 * (1.0 - eps) / a, 1.0);
+        }
+        let v = self.core_border_offset(a - a_core);
+        let (i1, i2) = self.yielded_integrals(v);
+        let core = (4.0 / 3.0) * eps * eps;
+        let a3 = a * a * a;
+        (6.0 * (core + i1) / a3, 6.0 * (core + i2) / a3)
+    }
+    fn core_border(&self) -> Option<f64> {
+        Some(2.0 * self.epsilon)
+    }
+    fn jumps_at_arc_ends(&self) -> bool {
+        false
+    }
+}
+
+impl Bingham {
+    pub fn new() -> Self {
+        Bingham {
+            inner: Biviscous::new(0.0),
+        }
+    }
+}
+
+impl Default for Bingham {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl FlowLaw for Bingham {
+    fn load_ratios(&self, a: f64) -> (f64, f64) {
+        if a <= 0.0 {
+            return (f64::INFINITY, f64::INFINITY);
+        }
+        self.inner.load_ratios(a)
+    }
+    fn core_border(&self) -> Option<f64> {
+        None
+    }
+    fn jumps_at_arc_ends(&self) -> bool {
+        true
+    }
+}
+
+/// The flow law chosen by the model (static dispatch inside the quadrature loop).
+#[derive(Debug, Clone, Copy)]
+pub enum FlowLawKind {
+    Newtonian(Newtonian),
+    Biviscous(Biviscous),
+    Bingham(Bingham),
+}
+
+/// One damper's film, ready to evaluate (geometry, oil and quadrature rules).
+#[derive(Debug, Clone)]
+pub struct Film {
+    radius: f64,
+    length: f64,
+    clearance: f64,
+    viscosity: f64,
+    core_viscosity: f64,
+    /// k_y (k_B μ_0 μ_MR)^{n_y}: τ_y = this · (I/h)^{n_y}.
+    yield_scale: f64,
+    yield_exponent: f64,
+    law: FlowLawKind,
+    quadrature: FilmQuadrature,
+    arc_rule: Vec<(f64, f64)>,
+    edge_rule: Vec<(f64, f64)>,
+}
+
+/// Which side of the velocity direction the arc end lies on.
+#[derive(Clone, Copy)]
+enum ArcEnd {
+    Trailing,
+    Leading,
+}
+
+fn gauss_rule(n: usize) -> Vec<(f64, f64)> {
+    GaussLegendre::new(n.try_into().unwrap())
+        .iter()
+        .map(|(x, w)| (*x, *w))
+        .collect()
+}
+
+impl Film {
+    /// The film of `model`'s damper. Returns None for models without a film (no film, rigid).
+    pub fn new(model: &Model, quadrature: FilmQuadrature) -> Result<Option<Self>> {
+        quadrature.validate()?;
+        let f = &model.fluid;
+        let eps = f.viscosity_pa_s / f.core_viscosity_pa_s;
+        let law = match model.damper.film_model {
+            FilmModel::Biviscous => FlowLawKind::Biviscous(Biviscous::new(eps)),
+            FilmModel::Newtonian => FlowLawKind::Newtonian(Newtonian),
+            FilmModel::Bingham => FlowLawKind::Bingham(Bingham::new()),
+            FilmModel::NoFilm | FilmModel::Rigid => return Ok(None),
+        };
+        let field = f.damper_design_parameter * VACUUM_PERMEABILITY * f.relative_permeability;
+        Ok(Some(Film {
+            radius: 0.5 * model.damper.gap_diameter_m,
+            length: model.damper.length_m,
+            clearance: model.damper.clearance_m,
+            viscosity: f.viscosity_pa_s,
+            core_viscosity: f.core_viscosity_pa_s,
+            yield_scale: f.yield_stress_coefficient_pa * field.powf(f.yield_stress_exponent),
+            yield_exponent: f.yield_stress_exponent,
+            law,
+            quadrature,
+            arc_rule: gauss_rule(quadrature.arc_points),
+            edge_rule: gauss_rule(quadrature.edge_points),
+        }))
+    }
+
+    pub fn quadrature(&self) -> FilmQuadrature {
+        self.quadrature
+    }
+
+    pub fn clearance(&self) -> f64 {
+        self.clearance
+    }
+
+    /// Knee shear stress τ_C at film thickness h and current I (SPEC §4).
+    pub fn knee_stress(&self, current: f64, h: f64) -> f64 {
+        let tau_y = self.yield_scale * (current.abs() / h).powf(self.yield_exponent);
+        match self.law {
+            FlowLawKind::Biviscous(b) => tau_y / (1.0 - b.epsilon),
+            _ => tau_y,
+        }
+    }
+
+    /// Axial load W = ∫₀^{L/2} p dZ at one angle, for film thickness h and squeeze rate q = −ḣ.
+    pub fn axial_load(&self, current: f64, h: f64, q: f64) -> f64 {
+        if q <= 0.0 {
+            return 0.0;
+        }
+        let base = self.viscosity * self.length.powi(3) / (2.0 * h * h * h);
+        let tau_c = self.knee_stress(current, h);
+        let a = 6.0 * self.viscosity * q * self.length / (tau_c * h * h);
+        let r1 = match &self.law {
+            FlowLawKind::Newtonian(l) => l.load_ratios(a).0,
+            FlowLawKind::Biviscous(l) if tau_c > 0.0 => l.load_ratios(a).0,
+            FlowLawKind::Biviscous(_) => 1.0,
+            FlowLawKind::Bingham(l) if tau_c > 0.0 => {
+                if a.is_finite() {
+                    l.load_ratios(a).0
+                } else {
+                    1.0
+                }
+            }
+            FlowLawKind::Bingham(_) => 1.0,
+        };
+        base * q * r1
+    }
+
+    /// Force of one damper on the journal at `position` (y_D, z_D) moving at `velocity`.
+    pub fn force(&self, current: f64, position: [f64; 2], velocity: [f64; 2]) -> Result<FilmForce> {
+        let radius = position[0].hypot(position[1]);
+        if !(radius < self.clearance) {
+            return Err(MrsfdError::Contact {
+                time_s: f64::NAN,
+                y_d_m: position[0],
+                z_d_m: position[1],
+                radius_m: radius,
+                clearance_m: self.clearance,
+            });
+        }
+        let tau_c0 = self.knee_stress(current, 1.0);
+        match self.law {
+            FlowLawKind::Biviscous(_) | FlowLawKind::Bingham(_) if tau_c0 == 0.0 => {
+                self.arc_force(&Newtonian, 0.0, position, velocity)
+            }
+            FlowLawKind::Newtonian(l) => self.arc_force(&l, 0.0, position, velocity),
+            FlowLawKind::Biviscous(l) => self.arc_force(&l, tau_c0, position, velocity),
+            FlowLawKind::Bingham(l) => self.arc_force(&l, tau_c0, position, velocity),
+        }
+    }
+
+    /// Linearization at zero journal velocity, used only to start the journal solve:
+    /// the mean of the two half-circle operators, −R η_eff L³/2 ∫₀^{2π} n nᵀ/h³ dφ.
+    fn rest_jacobian(&self, eta_eff: f64, position: [f64; 2]) -> [[f64; 2]; 2] {
+        const N: usize = 32;
+        let mut j = [[0.0; 2]; 2];
+        let scale = -self.radius * eta_eff * self.length.powi(3) * 0.5;
+        for k in 0..N {
+            let phi = 2.0 * PI * (k as f64) / (N as f64);
+            let (s, c) = phi.sin_cos();
+            let h = self.clearance - position[0] * c - position[1] * s;
+            let w = scale * (2.0 * PI / N as f64) / (h * h * h);
+            j[0][0] += w * c * c;
+            j[0][1] += w * c * s;
+            j[1][1] += w * s * s;
+        }
+        j[1][0] = j[0][1];
+        j
+    }
+
+    fn arc_force<L: FlowLaw>(
+        &self,
+        law: &L,
+        tau_c0: f64,
+        position: [f64; 2],
+        velocity: [f64; 2],
+    ) -> Result<FilmForce> {
+        let speed = velocity[0].hypot(velocity[1]);
+        if speed == 0.0 {
+            if law.jumps_at_arc_ends() {
+                return Err(MrsfdError::invalid(
+                    "journal velocity",
+                    0.0,
+                    "non-zero for the Bingham film (its force is set-valued at rest)",
+                ));
+            }
+            let eta_eff = if law.core_border().is_some() {
+                self.core_viscosity
+            } else {
+                self.viscosity
+            };
+            return Ok(FilmForce {
+                force: [0.0; 2],
+                jacobian: self.rest_jacobian(eta_eff, position),
+            });
+        }
+        let vhat = [velocity[0] / speed, velocity[1] / speed];
+        let that = [-vhat[1], vhat[0]];
+        let r_along = position[0] * vhat[0] + position[1] * vhat[1];
+        let r_across = position[0] * that[0] + position[1] * that[1];
+
+        // A(θ) = a0 cos θ h^{n_y − 2} with θ measured from the velocity direction.
+        let a0 = if tau_c0 > 0.0 {
+            6.0 * self.viscosity * speed * self.length / tau_c0
+        } else {
+            f64::INFINITY
+        };
+        let h_at = |theta: f64| {
+            let (s, c) = theta.sin_cos();
+            self.clearance - r_along * c - r_across * s
+        };
+
+        // Split the arc where the core border reaches the end plane.
+        let (mut sigma_trailing, mut sigma_leading) = (0.0, 0.0);
+        let mut whole_arc_core = false;
+        if let Some(a_border) = law.core_border() {
+            let a_centre = a0 * h_at(0.0).powf(self.yield_exponent - 2.0);
+            if a_centre <= a_border {
+                whole_arc_core = true;
+            } else {
+                sigma_trailing = self.core_border_angle(
+                    a0,
+                    a_border,
+                    r_along,
+                    r_across,
+                    ArcEnd::Trailing,
+                );
+                sigma_leading =
+                    self.core_border_angle(a0, a_border, r_along, r_across, ArcEnd::Leading);
+            }
+        }
+
+        let mut acc = Accumulator::default();
+        let mut add = |theta: f64, weight: f64| {
+            let (s, c) = theta.sin_cos();
+            let n = [vhat[0] * c + that[0] * s, vhat[1] * c + that[1] * s];
+            let h = self.clearance - position[0] * n[0] - position[1] * n[1];
+            let q = speed * c;
+            let base = self.viscosity * self.length.powi(3) / (2.0 * h * h * h);
+            let (r1, r2) = if tau_c0 > 0.0 {
+                let tau_c = tau_c0 * h.powf(-self.yield_exponent);
+                law.load_ratios(6.0 * self.viscosity * q * self.length / (tau_c * h * h))
+            } else {
+                (1.0, 1.0)
+            };
+            acc.add(n, weight * base * q * r1, weight * base * r2);
+        };
+
+        let theta_lo = -FRAC_PI_2 + sigma_trailing;
+        let theta_hi = FRAC_PI_2 - sigma_leading;
+        if whole_arc_core || law.core_border().is_none() {
+            cosine_mapped(&self.arc_rule, -FRAC_PI_2, FRAC_PI_2, &mut add);
+        } else {
+            cosine_mapped(&self.arc_rule, theta_lo, theta_hi, &mut add);
+            plain(&self.edge_rule, -FRAC_PI_2, theta_lo, &mut add);
+            plain(&self.edge_rule, theta_hi, FRAC_PI_2, &mut add);
+        }
+
+        let scale = -2.0 * self.radius;
+        let mut out = FilmForce {
+            force: [scale * acc.fy, scale * acc.fz],
+            jacobian: [
+                [scale * acc.jyy, scale * acc.jyz],
+                [scale * acc.jyz, scale * acc.jzz],
+            ],
+        };
+        if law.jumps_at_arc_ends() {
+            // The arc turns with the velocity and the load is finite at its ends:
+            // ∂/∂v of the moving limits adds −2R (W₊ + W₋) t tᵀ / |v|.
+            let plug = |h: f64| tau_c0 * h.powf(-self.yield_exponent) * self.length.powi(2) / (4.0 * h);
+            let w_ends = plug(self.clearance - r_across) + plug(self.clearance + r_across);
+            let k = scale * w_ends / speed;
+            out.jacobian[0][0] += k * that[0] * that[0];
+            out.jacobian[0][1] += k * that[0] * that[1];
+            out.jacobian[1][0] += k * that[0] * that[1];
+            out.jacobian[1][1] += k * that[1] * that[1];
+        }
+        Ok(out)
+    }
+
+    /// Distance σ from an arc end to where A(θ) = a_border, by safeguarded Newton
+    /// on ln A − ln a_border, which is close to linear in ln σ near the end.
+    fn core_border_angle(&self, a0: f64, a_border: f64, r_along: f64, r_across: f64, end: ArcEnd) -> f64 {
+        let sign = match end {
+            ArcEnd::Trailing => -1.0,
+            ArcEnd::Leading => 1.0,
+        };
+        let m = self.yield_exponent - 2.0;
+        // θ = sign (π/2 − σ): cos θ = sin σ, sin θ = sign cos σ.
+        let f_df = |sigma: f64| {
+            let (s, c) = sigma.sin_cos();
+            let h = self.clearance - r_along * s - r_across * sign * c;
+            let dh = -r_along * c + r_across * sign * s;
+            let f = s.ln() + m * h.ln() + (a0 / a_border).ln();
+            let df = c / s + m * dh / h;
+            (f, df)
+        };
+        let (mut lo, mut hi) = (0.0_f64, FRAC_PI_2);
+        let h_end = self.clearance - r_across * sign;
+        let mut sigma = ((a_border / a0) * h_end.powf(-m)).min(1.0).asin().max(1e-300);
+        for _ in 0..100 {
+            let (f, df) = f_df(sigma);
+            if f > 0.0 {
+                hi = sigma;
+            } else {
+                lo = sigma;
+            }
+            let mut next = sigma - f / df;
+            if !(next > lo && next < hi) || !next.is_finite() {
+                next = 0.5 * (lo + hi);
+            }
+            if (next - sigma).abs() <= 1e-15 * sigma + 1e-300 {
+                return next;
+            }
+            sigma = next;
+        }
+        sigma
+    }
+}
+
+#[derive(Default)]
+struct Accumulator {
+    fy: f64,
+    fz: f64,
+    jyy: f64,
+    jyz: f64,
+    jzz: f64,
+}
+
+impl Accumulator {
+    #[inline]
+    fn add(&mut self, n: [f64; 2], load: f64, load_rate: f64) {
+        self.fy += load * n[0];
+        self.fz += load * n[1];
+        self.jyy += load_rate * n[0] * n[0];
+        self.jyz += load_rate * n[0] * n[1];
+        self.jzz += load_rate * n[1] * n[1];
+    }
+}
+
+/// Gauss–Legendre on [a, b] after θ = a + (b − a)(1 − cos πt)/2, t ∈ [0, 1]:
+/// clusters points at both ends and turns (θ − a)^{k/2} end behaviour smooth.
+fn cosine_mapped(rule: &[(f64, f64)], a: f64, b: f64, add: &mut impl FnMut(f64, f64)) {
+    let half = 0.5 * (b - a);
+    for &(x, w) in rule {
+        let t = 0.5 * (x + 1.0);
+        let (s, c) = (PI * t).sin_cos();
+        add(a + half * (1.0 - c), 0.5 * w * half * PI * s);
+    }
+}
+
+/// Plain Gauss–Legendre on [a, b].
+fn plain(rule: &[(f64, f64)], a: f64, b: f64, add: &mut impl FnMut(f64, f64)) {
+    if b <= a {
+        return;
+    }
+    let half = 0.5 * (b - a);
+    let mid = 0.5 * (a + b);
+    for &(x, w) in rule {
+        add(mid + half * x, w * half);
+    }
+}

@@ -1,0 +1,1 @@
+// Bindings are added once the core compiles.

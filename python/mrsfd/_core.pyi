@@ -1,0 +1,101 @@
+"""Type stub of the compiled core ``mrsfd._core`` (crates/mrsfd-py).
+
+Private: use the public API in ``mrsfd``. ``tests/python/test_core_stub.py`` keeps this stub and
+the compiled module in step (every public name in one is in the other, with the same parameters).
+"""
+
+from typing import Any, Literal, TypedDict
+
+import numpy as np
+import numpy.typing as npt
+
+_FilmModelName = Literal["biviscous", "newtonian", "bingham", "none", "rigid"]
+_FloatArray = npt.NDArray[np.float64]
+
+class _RotorDict(TypedDict):
+    disc_mass_kg: float
+    shaft_stiffness_n_per_m: float
+    cage_spring_stiffness_n_per_m: float
+    external_damping_n_s_per_m: float
+    material_damping_time_s: float
+    unbalance_eccentricity_m: float
+    gravity_m_per_s2: float
+
+class _DamperDict(TypedDict):
+    gap_diameter_m: float
+    length_m: float
+    clearance_m: float
+    film_model: _FilmModelName
+
+class _FluidDict(TypedDict):
+    viscosity_pa_s: float
+    core_viscosity_pa_s: float
+    yield_stress_coefficient_pa: float
+    yield_stress_exponent: float
+    relative_permeability: float
+    damper_design_parameter: float
+
+class _ModelDict(TypedDict):
+    rotor: _RotorDict
+    damper: _DamperDict
+    fluid: _FluidDict
+
+class _CriticalSpeedsDict(TypedDict):
+    free_rad_s: float
+    locked_rad_s: float
+
+class _FilmForceDict(TypedDict):
+    force_n: tuple[float, float]
+    jacobian_n_s_per_m: _FloatArray
+
+class _SimulationDict(TypedDict):
+    t_s: _FloatArray
+    y_m: _FloatArray
+    z_m: _FloatArray
+    vy_m_s: _FloatArray
+    vz_m_s: _FloatArray
+    yd_m: _FloatArray
+    zd_m: _FloatArray
+    omega_rad_s: _FloatArray
+    current_a: _FloatArray
+    radial_m: _FloatArray
+    max_radial_displacement_m: float
+    time_of_max_s: float
+    max_radial_displacement_run_m: float
+    time_of_max_run_s: float
+    min_film_thickness_m: float
+    time_of_min_film_s: float
+    window_s: list[float]
+    start_time_s: float
+    steps: int
+    rejected_steps: int
+    rhs_evaluations: int
+    film_force_evaluations: int
+    jacobian_evaluations: int
+    periodic_iterations: int
+    wall_time_s: float
+
+class MrsfdError(Exception): ...
+class InvalidInputError(MrsfdError, ValueError): ...
+class ContactError(MrsfdError): ...
+class SolverError(MrsfdError): ...
+
+def default_model() -> _ModelDict: ...
+def validate_model(model: dict[str, dict[str, Any]]) -> None: ...
+def validate_speed(speed: dict[str, Any]) -> None: ...
+def validate_current(current: dict[str, Any]) -> None: ...
+def critical_speeds(model: dict[str, dict[str, Any]]) -> _CriticalSpeedsDict: ...
+def film_force(
+    model: dict[str, dict[str, Any]],
+    current_a: float,
+    position_m: tuple[float, float],
+    velocity_m_s: tuple[float, float],
+    arc_points: int = 24,
+    edge_points: int = 4,
+) -> _FilmForceDict: ...
+def simulate(
+    model: dict[str, dict[str, Any]],
+    speed: dict[str, Any],
+    current: dict[str, Any],
+    options: dict[str, Any],
+) -> _SimulationDict: ...

@@ -1,0 +1,88 @@
+"""The exceptions of mrsfd.
+
+The core's exceptions are defined once, in Rust (``mrsfd._core``), and re-exported here so that
+``except mrsfd.InvalidInputError`` catches what the core raises. ``ConfigError`` is the one error
+that only the Python layer raises: a configuration file that cannot be turned into a model,
+schedules and options.
+
+::
+
+    MrsfdError                    every error mrsfd raises on purpose
+    ├── InvalidInputError         a field outside its allowed range (also a ValueError)
+    │   └── ConfigError           ... found in a configuration file (names section.key)
+    ├── ContactError              the journal touched the damper ring (time, position)
+    └── SolverError               the integrator or the periodic-orbit solver failed
+"""
+
+from __future__ import annotations
+
+from mrsfd._core import ContactError, InvalidInputError, MrsfdError, SolverError
+
+__all__ = [
+    "ConfigError",
+    "ContactError",
+    "InvalidInputError",
+    "MrsfdError",
+    "SolverError",
+]
+
+
+class ConfigError(InvalidInputError):
+    """A configuration file is unreadable, has an unknown or mistyped key, or an invalid value.
+
+    The message names the file, the ``section.key`` and the allowed values.
+    """
+
+
+# Type checks shared by the model, the schedules and the options. Ranges are the core's business
+# (one source of truth, in Rust); here we only make sure the core receives numbers.
+
+
+def _invalid(field: str, value: object, allowed: str) -> InvalidInputError:
+    """The error the core would raise, in the core's wording."""
+    return InvalidInputError(f"invalid {field}: {value!r} (allowed: {allowed})")
+
+
+def _as_float(field: str, value: object) -> float:
+    """``value`` as a float, or an InvalidInputError naming ``field``.
+
+    Accepts ints and NumPy scalars; rejects bools and strings, which would otherwise be converted
+    silently (``float(True) == 1.0``, ``float("1e3")``).
+    """
+    if isinstance(value, bool) or not _is_real(value):
+        raise _invalid(field, value, "a number")
+    return float(value)  # type: ignore[arg-type]
+
+
+def _as_int(field: str, value: object) -> int:
+    """``value`` as an int (integral floats such as ``24.0`` are refused: a count is a count)."""
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise _invalid(field, value, "an integer")
+    return int(value)
+
+
+def _as_floats(field: str, values: object) -> tuple[float, ...]:
+    """A one-dimensional sequence of numbers as a tuple of floats (hashable, comparable)."""
+    import numpy as np
+
+    if isinstance(values, (str, bytes)):
+        raise _invalid(field, values, "a one-dimensional array of numbers")
+    try:
+        array = np.asarray(values)
+    except (TypeError, ValueError) as exc:
+        raise _invalid(field, values, "a one-dimensional array of numbers") from exc
+    if array.ndim != 1 or not (
+        np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)
+    ):
+        if array.ndim == 1 and array.size == 0:
+            return ()
+        raise _invalid(field, values, "a one-dimensional array of numbers")
+    return tuple(float(v) for v in array)
+
+
+def _is_real(value: object) -> bool:
+    import numbers
+
+    return isinstance(value, numbers.Real)

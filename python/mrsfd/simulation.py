@@ -1,0 +1,256 @@
+"""``simulate``: one run of the rotor through its schedules (SPEC §3–§5), and its options.
+
+    >>> import mrsfd
+    >>> result = mrsfd.simulate()                      # the article: ψ = 240°, 1 A, run-up
+    >>> round(result.max_radial_displacement * 1e6)    # μm; SPEC §8 quotes 453
+    453
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from mrsfd import _core
+from mrsfd.errors import _as_float, _as_int, _invalid
+from mrsfd.model import Model
+from mrsfd.results import SimulationResult
+from mrsfd.schedules import ConstantCurrent, CosineRamp, CurrentSchedule, SpeedSchedule
+
+__all__ = ["Initial", "Method", "SimulationOptions", "check_option", "run", "simulate"]
+
+
+class Initial(enum.Enum):
+    """How the run starts."""
+
+    #: On the settled (periodic) orbit at the first speed, found by shooting (the default).
+    PERIODIC = "periodic"
+    #: From the static position at rest, as the article does (a few μm of transient remain).
+    REST = "rest"
+
+
+class Method(enum.Enum):
+    """The time integrator of the core."""
+
+    BDF = "bdf"
+    TSIT45 = "tsit45"
+    ESDIRK34 = "esdirk34"
+
+
+def _parse_enum(kind: type[enum.Enum], field: str, value: Any) -> Any:
+    if isinstance(value, kind):
+        return value
+    try:
+        return kind(value)
+    except ValueError:
+        allowed = "one of " + ", ".join(f'"{m.value}"' for m in kind)
+        raise _invalid(field, value, allowed) from None
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """The options of one run. None means the core's default.
+
+    Types are checked here; the core checks the ranges when it runs.
+    """
+
+    #: ψ, the phase of the unbalance.
+    unbalance_phase_deg: float = 240.0
+    #: The end of the run.
+    t_end_s: float = 13.0
+    #: How the run starts (an Initial, or its name).
+    initial: Initial = Initial.PERIODIC
+    #: When the run starts; None places the settled orbit at the first schedule breakpoint.
+    start_time_s: float | None = None
+    #: The objective window [a, b] for R; None is the speed ramp interval.
+    window_s: tuple[float, float] | None = None
+    rtol: float | None = None
+    atol: float | None = None
+    #: The integrator (a Method, or its name).
+    method: Method | None = None
+    #: Quadrature points over the squeezed half-arc of the film.
+    arc_points: int | None = None
+    #: Extra quadrature points at each cavitation edge.
+    edge_points: int | None = None
+    #: Keep the time histories (False: only the scalars, in O(1) memory).
+    record: bool = True
+    max_steps: int | None = None
+
+    def __post_init__(self) -> None:
+        for name in self.__dataclass_fields__:
+            object.__setattr__(self, name, check_option(name, getattr(self, name)))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The options dict of the core (and the ``[simulation]`` TOML section): None omitted."""
+        out: dict[str, Any] = {}
+        for name in self.__dataclass_fields__:
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if isinstance(value, enum.Enum):
+                value = value.value
+            elif isinstance(value, tuple):
+                value = list(value)
+            out[name] = value
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> SimulationOptions:
+        """Options from a dict with the keys of ``to_dict`` (the ``[simulation]`` section).
+
+        Errors name the key as ``simulation.<key>``; unknown keys fail.
+        """
+        return cls(**{key: check_option(key, value, f"simulation.{key}") for key, value in data.items()})
+
+
+def check_option(name: str, value: Any, field: str | None = None) -> Any:
+    """Check the type (and the obvious range) of one option; return it normalized.
+
+    ``field`` is the name used in the error (default ``name``; the configuration passes
+    ``simulation.<name>``). Ranges that depend on the run (t_end_s after the start, the window
+    inside the run) are checked by the core when it runs.
+    """
+    field = name if field is None else field
+    if value is None and name in _OPTIONAL:
+        return None
+    if name in ("unbalance_phase_deg", "t_end_s", "start_time_s"):
+        return _finite(field, value)
+    if name == "initial":
+        return _parse_enum(Initial, field, value)
+    if name == "method":
+        return _parse_enum(Method, field, value)
+    if name == "window_s":
+        try:
+            a, b = value
+        except (TypeError, ValueError):
+            raise _invalid(field, value, "a pair [start, end] of times in s") from None
+        return (_finite(f"{field}[0]", a), _finite(f"{field}[1]", b))
+    if name in ("rtol", "atol"):
+        value = _as_float(field, value)
+        if not (math.isfinite(value) and value > 0.0):
+            raise _invalid(field, value, "a finite number > 0")
+        return value
+    if name in ("arc_points", "edge_points", "max_steps"):
+        return _as_int(field, value)
+    if name == "record":
+        if not isinstance(value, bool):
+            raise _invalid(field, value, "true or false")
+        return value
+    raise _invalid(field, name, "one of " + ", ".join(SimulationOptions.__dataclass_fields__))
+
+
+_OPTIONAL = (
+    "start_time_s",
+    "window_s",
+    "rtol",
+    "atol",
+    "method",
+    "arc_points",
+    "edge_points",
+    "max_steps",
+)
+
+
+def _finite(field: str, value: Any) -> float:
+    value = _as_float(field, value)
+    if not math.isfinite(value):
+        raise _invalid(field, value, "a finite number")
+    return value
+
+
+def simulate(
+    model: Model | None = None,
+    *,
+    speed: SpeedSchedule | None = None,
+    current: CurrentSchedule | None = None,
+    unbalance_phase_deg: float = 240.0,
+    t_end_s: float = 13.0,
+    initial: Initial | str = Initial.PERIODIC,
+    start_time_s: float | None = None,
+    window_s: tuple[float, float] | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    method: Method | str | None = None,
+    arc_points: int | None = None,
+    edge_points: int | None = None,
+    record: bool = True,
+    max_steps: int | None = None,
+) -> SimulationResult:
+    """Run the rotor through its speed and current schedules (SPEC §3–§5).
+
+    Parameters
+    ----------
+    model
+        The rotor and dampers; None is the article's (``Model.article()``).
+    speed
+        The speed schedule; None is the article's run-up ``CosineRamp.article_run_up()``.
+    current
+        The current schedule; None is a constant 1 A.
+    unbalance_phase_deg
+        ψ, the phase of the unbalance.
+    t_end_s
+        The end of the run.
+    initial
+        ``"periodic"`` (default): start on the settled orbit at the first speed;
+        ``"rest"``: start from the static position, as the article does.
+    start_time_s
+        When the run starts; None places the settled orbit at the first schedule breakpoint
+        (for the article's run-up, t_0 = 10.2 s).
+    window_s
+        The window [a, b] in which R, the maximum radial displacement, is taken; None is the
+        speed ramp interval [t_0, t_0 + t_a] (SPEC §6).
+    rtol, atol, method, arc_points, edge_points, max_steps
+        Integrator tolerances and method, film quadrature, step budget; None is the core's default.
+    record
+        Keep the time histories; False returns only the scalars.
+
+    Returns
+    -------
+    SimulationResult
+        Time histories as NumPy arrays, R with its time, the minimum film thickness and the
+        solver statistics.
+
+    Raises
+    ------
+    InvalidInputError
+        A field or option outside its allowed range (the message names it).
+    ContactError
+        The journal touched the damper ring (the message gives the time and position).
+    SolverError
+        The integrator or the periodic-orbit solver failed (time and reason).
+    """
+    model = Model() if model is None else model
+    speed = CosineRamp.article_run_up() if speed is None else speed
+    current = ConstantCurrent(1.0) if current is None else current
+    if not isinstance(model, Model):
+        raise TypeError(f"model must be a mrsfd.Model, not {type(model).__name__}")
+    if not isinstance(speed, SpeedSchedule):
+        raise TypeError(f"speed must be a mrsfd speed schedule, not {type(speed).__name__}")
+    if not isinstance(current, CurrentSchedule):
+        raise TypeError(f"current must be a mrsfd current schedule, not {type(current).__name__}")
+    options = SimulationOptions(
+        unbalance_phase_deg=unbalance_phase_deg,
+        t_end_s=t_end_s,
+        initial=initial,  # type: ignore[arg-type]
+        start_time_s=start_time_s,
+        window_s=window_s,
+        rtol=rtol,
+        atol=atol,
+        method=method,  # type: ignore[arg-type]
+        arc_points=arc_points,
+        edge_points=edge_points,
+        record=record,
+        max_steps=max_steps,
+    )
+    return run(model, speed, current, options)
+
+
+def run(
+    model: Model, speed: SpeedSchedule, current: CurrentSchedule, options: SimulationOptions
+) -> SimulationResult:
+    """``simulate`` with the options already gathered in one object (what ``Config`` holds)."""
+    raw = _core.simulate(model.to_dict(), speed.to_dict(), current.to_dict(), options.to_dict())
+    return SimulationResult.from_core(raw, model=model, speed=speed, current=current, options=options)
