@@ -8,7 +8,7 @@ SPEC.md §3 with ``scipy.optimize.root`` (warm-started from the previous call).
 The film force of one damper (SPEC.md §4) is vectorised but deliberately plain:
 
 * circumferentially, Gauss-Legendre over the squeezed half circle |φ − φ_v| < π/2, split at the
-  angles where Z_C = L_D/2 (a kink of W(φ)); each piece is halved and each half graded as t²
+  angles where Z_C = L_D/2 (a kink of W(φ)); each piece is halved and each half graded as t³
   toward its outer end, which absorbs the square-root edges of W(φ);
 * axially, W(φ) = ∫₀^{L/2} p dZ = −∫₀^{L/2} Z p' dZ (SPEC.md §4) with Gauss-Legendre on the core
   [0, Z_C] (SPEC.md (1)) and on [Z_C, L/2] in u with Z = Z_C + (L/2 − Z_C) u², where p' is the
@@ -27,12 +27,13 @@ CLI (from the repository root)::
 from __future__ import annotations
 
 import argparse
+import itertools
 import math
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -40,7 +41,7 @@ from scipy.optimize import brentq, root
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "reference"))
 
-from film_reference import ARTICLE_PARAMS, film_force  # noqa: E402
+from film_reference import ARTICLE_PARAMS, film_force
 
 #: Rotor data (SPEC.md §2), SI units.
 ROTOR = {
@@ -72,7 +73,11 @@ def speed(t: float, s: dict = SPEED) -> tuple[float, float, float]:
     if t <= t0 + ta:
         x = math.pi * (t - t0) / ta
         theta = w1 * t + 0.5 * dw * ((t - t0) - ta / math.pi * math.sin(x))
-        return theta, w1 + 0.5 * dw * (1.0 - math.cos(x)), 0.5 * dw * math.pi / ta * math.sin(x)
+        return (
+            theta,
+            w1 + 0.5 * dw * (1.0 - math.cos(x)),
+            0.5 * dw * math.pi / ta * math.sin(x),
+        )
     theta_end = w1 * (t0 + ta) + 0.5 * dw * ta
     return theta_end + w2 * (t - t0 - ta), w2, 0.0
 
@@ -135,9 +140,10 @@ def _outer_gradient(p, h, hdot, z, tau_y, tau_c, eta_c, max_iter=200):
         df = h**3 / eta - 2.0 * a3 / x**3
         step = f / df
         x = np.minimum(x - step, dp_c)
-        # From the left every exact step is an increase; a non-negative step (f ≥ 0) or a tiny
-        # one means the round-off floor of (2) near the knee has been reached.
-        if np.all((step >= 0.0) | (-step <= 1e-13 * np.abs(x))):
+        # From the left every exact step is an increase and the convergence is quadratic, so
+        # a step below 1e-10 leaves an error far below it. A non-negative step (f ≥ 0) means
+        # the round-off floor of (2) near the knee (its terms cancel there) has been reached.
+        if np.all((step >= 0.0) | (-step <= 1e-10 * np.abs(x))):
             break
     return x
 
@@ -163,7 +169,7 @@ def _kink_angles(p, current_a, yd, zd, vyd, vzd, model, a, b, n_scan=721):
 class FilmRule:
     """Quadrature orders of the baseline film force."""
 
-    n_phi: int = 12  # Gauss nodes per graded half-piece of the squeezed arc
+    n_phi: int = 16  # Gauss nodes per graded half-piece of the squeezed arc
     n_z: int = 12  # Gauss nodes on the core and on the outer region
 
 
@@ -189,11 +195,11 @@ def film_force_vec(
     xg, wg = np.polynomial.legendre.leggauss(rule.n_phi)
     t, wt = 0.5 * (xg + 1.0), 0.5 * wg
     phis, wphi = [], []
-    for lo, hi in zip(breaks[:-1], breaks[1:]):
+    for lo, hi in itertools.pairwise(breaks):
         mid = 0.5 * (lo + hi)
-        for edge in (lo, hi):  # φ = edge + (mid − edge) t²
-            phis.append(edge + (mid - edge) * t * t)
-            wphi.append(wt * abs(mid - edge) * 2.0 * t)
+        for edge in (lo, hi):  # φ = edge + (mid − edge) t³
+            phis.append(edge + (mid - edge) * t**3)
+            wphi.append(wt * abs(mid - edge) * 3.0 * t**2)
     phi = np.concatenate(phis)
     wphi = np.concatenate(wphi)
 
@@ -301,8 +307,21 @@ class RotorRHS:
             return [b_m * v[0] + sy - 2.0 * fy, b_m * v[1] + sz - 2.0 * fz]
 
         sol = root(residual, self.v_guess, method="hybr", options={"xtol": 1e-12})
-        if not sol.success:
-            raise RuntimeError(f"journal velocity solve failed at t = {t}: {sol.message}")
+        # hybr's test is relative in the velocity, which cannot be met when the journal is
+        # almost at rest (v ~ 0): then accept a residual at the round-off of the force balance.
+        tol = 1e-10 * (abs(sy) + abs(sz) + r["m"] * r["g"])
+        if not sol.success and np.max(np.abs(sol.fun)) > tol:
+            hint = (
+                " The Bingham film keeps a finite (yield) force as the journal velocity tends to"
+                " 0, so a journal that should stick has no velocity solving the balance; use"
+                " the biviscous model."
+                if self.model == "bingham"
+                else ""
+            )
+            raise RuntimeError(
+                f"journal velocity solve failed at t = {t}: {sol.message} "
+                f"(residual {np.max(np.abs(sol.fun)):.3e} N > {tol:.3e} N).{hint}"
+            )
         self.v_guess = sol.x
         return sol.x
 
@@ -365,7 +384,7 @@ def simulate(
     ts, xs, messages = [], [], []
     wall = time.perf_counter()
     x = x0
-    for a, b in zip(edges[:-1], edges[1:]):
+    for a, b in itertools.pairwise(edges):
         sol = solve_ivp(rhs, (a, b), x, method=method, rtol=rtol, atol=atol, max_step=max_step)
         if not sol.success:
             raise RuntimeError(f"solve_ivp failed on [{a}, {b}]: {sol.message}")

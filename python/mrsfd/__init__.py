@@ -20,7 +20,13 @@ Units are SI everywhere and written in the names (``disc_mass_kg``, ``t_s``, ``r
 from __future__ import annotations
 
 from mrsfd.config import Config, load_config, loads_config
-from mrsfd.errors import ConfigError, ContactError, InvalidInputError, MrsfdError, SolverError
+from mrsfd.errors import (
+    ConfigError,
+    ContactError,
+    InvalidInputError,
+    MrsfdError,
+    SolverError,
+)
 from mrsfd.linear import CriticalSpeeds, critical_speeds
 from mrsfd.model import Damper, FilmForce, FilmModel, Model, MrFluid, Rotor, film_force
 from mrsfd.results import SimulationResult

@@ -4,13 +4,15 @@ Private: use the public API in ``mrsfd``. ``tests/python/test_core_stub.py`` kee
 the compiled module in step (every public name in one is in the other, with the same parameters).
 """
 
-from typing import Any, Literal, TypedDict
+from typing import Any, Literal, TypeAlias, TypedDict
 
 import numpy as np
 import numpy.typing as npt
 
-_FilmModelName = Literal["biviscous", "newtonian", "bingham", "none", "rigid"]
-_FloatArray = npt.NDArray[np.float64]
+_FilmModelName: TypeAlias = Literal[
+    "biviscous", "newtonian", "bingham", "none", "rigid"
+]
+_FloatArray: TypeAlias = npt.NDArray[np.float64]
 
 class _RotorDict(TypedDict):
     disc_mass_kg: float

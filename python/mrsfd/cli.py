@@ -25,7 +25,12 @@ from mrsfd.config import Config, article_toml, load_config
 from mrsfd.errors import InvalidInputError, MrsfdError
 from mrsfd.linear import critical_speeds
 from mrsfd.results import SimulationResult
-from mrsfd.schedules import ConstantCurrent, CosineRamp, CurrentSchedule, LinearCurrentRamp
+from mrsfd.schedules import (
+    ConstantCurrent,
+    CosineRamp,
+    CurrentSchedule,
+    LinearCurrentRamp,
+)
 
 __all__ = ["main"]
 
@@ -45,7 +50,9 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _finite_float(text: str) -> float:
-    value = float(text)  # argparse turns the ValueError into "invalid finite number value"
+    value = float(
+        text
+    )  # argparse turns the ValueError into "invalid finite number value"
     if not math.isfinite(value):
         raise ValueError(text)
     return value
@@ -72,16 +79,24 @@ def build_parser() -> argparse.ArgumentParser:
         "(150 -> 250 rad/s from 10.2 s over 1 s), psi = 240 deg, a constant 1 A, "
         "t_end = 13 s, starting on the settled orbit at t_0.",
     )
-    sim.add_argument("--config", metavar="FILE", help="TOML configuration (see 'mrsfd config show')")
-    sim.add_argument("--psi", type=_finite_float, metavar="DEG", help="unbalance phase (240)")
+    sim.add_argument(
+        "--config", metavar="FILE", help="TOML configuration (see 'mrsfd config show')"
+    )
+    sim.add_argument(
+        "--psi", type=_finite_float, metavar="DEG", help="unbalance phase (240)"
+    )
     sim.add_argument(
         "--current",
         type=_finite_float,
         metavar="AMPS",
         help="the constant current, the start of a drop or the end of a rise (1.0)",
     )
-    sim.add_argument("--drop-start", type=_finite_float, metavar="S", help="T: linear drop to 0 A")
-    sim.add_argument("--drop-duration", type=_finite_float, metavar="S", help="dT of the drop")
+    sim.add_argument(
+        "--drop-start", type=_finite_float, metavar="S", help="T: linear drop to 0 A"
+    )
+    sim.add_argument(
+        "--drop-duration", type=_finite_float, metavar="S", help="dT of the drop"
+    )
     sim.add_argument(
         "--run-down",
         action="store_true",
@@ -90,12 +105,18 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument(
         "--rise-start", type=_finite_float, metavar="S", help="T: linear rise from 0 A"
     )
-    sim.add_argument("--rise-duration", type=_finite_float, metavar="S", help="dT of the rise")
-    sim.add_argument("--t-end", type=_finite_float, metavar="S", help="end of the run (13)")
+    sim.add_argument(
+        "--rise-duration", type=_finite_float, metavar="S", help="dT of the rise"
+    )
+    sim.add_argument(
+        "--t-end", type=_finite_float, metavar="S", help="end of the run (13)"
+    )
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.add_argument("--csv", metavar="FILE", help="write the time history as CSV")
     sim.add_argument(
-        "--plot", metavar="FILE", help="write a PNG: radial displacement, orbit, schedules"
+        "--plot",
+        metavar="FILE",
+        help="write a PNG: radial displacement, orbit, schedules",
     )
     sim.set_defaults(run=_simulate)
 
@@ -109,8 +130,12 @@ def build_parser() -> argparse.ArgumentParser:
     crit.set_defaults(run=_critical_speeds)
 
     cfg = commands.add_parser("config", help="the configuration file")
-    cfg_commands = cfg.add_subparsers(dest="config_command", required=True, metavar="ACTION")
-    show = cfg_commands.add_parser("show", help="print the default (the article's) TOML")
+    cfg_commands = cfg.add_subparsers(
+        dest="config_command", required=True, metavar="ACTION"
+    )
+    show = cfg_commands.add_parser(
+        "show", help="print the default (the article's) TOML"
+    )
     show.set_defaults(run=_config_show)
     return parser
 
@@ -123,7 +148,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stdout.flush()
         return 0
     except SystemExit as exc:  # --help and --version
-        return int(exc.code or 0) if isinstance(exc.code, int) or exc.code is None else 1
+        return (
+            int(exc.code or 0) if isinstance(exc.code, int) or exc.code is None else 1
+        )
     except (UsageError, InvalidInputError) as exc:  # includes ConfigError
         return _fail(exc, EXIT_USAGE)
     except MrsfdError as exc:  # contact, solver
@@ -232,22 +259,29 @@ def _human_summary(result: SimulationResult) -> str:
     s = result.summary()
     a, b = result.window_s
     psi = result.options.unbalance_phase_deg
-    return "\n".join(
-        [
-            f"R = {s['max_radial_displacement_um']:.3f} {um} at t = {result.time_of_max_s:.4f} s "
-            f"(max radial displacement in [{a:g}, {b:g}] s)",
-            f"max over the run: {s['max_radial_displacement_run_um']:.3f} {um} "
-            f"at t = {result.time_of_max_run_s:.4f} s",
-            f"min film thickness: {s['min_film_thickness_um']:.3f} {um} "
-            f"at t = {result.time_of_min_film_s:.4f} s",
-            f"psi = {psi:g} deg; speed: {_describe(result.speed)}; current: "
-            f"{_describe(result.current)}; run {result.start_time_s:g} to "
-            f"{result.options.t_end_s:g} s",
-            f"solver: {result.steps} steps ({result.rejected_steps} rejected), "
-            f"{result.rhs_evaluations} right-hand sides, {result.film_force_evaluations} "
-            f"film forces, wall time {result.wall_time_s:.3f} s",
-        ]
+    first = (
+        f"R = {s['max_radial_displacement_um']:.3f} {um} at t = {result.time_of_max_s:.4f} s "
+        f"(max radial displacement in [{a:g}, {b:g}] s)"
     )
+    run = (
+        f"max over the run: {s['max_radial_displacement_run_um']:.3f} {um} "
+        f"at t = {result.time_of_max_run_s:.4f} s"
+    )
+    film = (
+        f"min film thickness: {s['min_film_thickness_um']:.3f} {um} "
+        f"at t = {result.time_of_min_film_s:.4f} s"
+    )
+    what = (
+        f"psi = {psi:g} deg; speed: {_describe(result.speed)}; "
+        f"current: {_describe(result.current)}; "
+        f"run {result.start_time_s:g} to {result.options.t_end_s:g} s"
+    )
+    cost = (
+        f"solver: {result.steps} steps ({result.rejected_steps} rejected), "
+        f"{result.rhs_evaluations} right-hand sides, "
+        f"{result.film_force_evaluations} film forces, wall time {result.wall_time_s:.3f} s"
+    )
+    return f"{first}\n{run}\n{film}\n{what}\n{cost}"
 
 
 def _describe(schedule: Any) -> str:
@@ -278,11 +312,11 @@ def _critical_speeds(args: argparse.Namespace) -> None:
         return
     rpm = 60.0 / (2.0 * math.pi)
     print(
-        f"dampers free (cage springs only): {speeds.free_rad_s:.2f} rad/s "
+        f"dampers free (cage springs only): {speeds.free_rad_s:.1f} rad/s "
         f"({speeds.free_rad_s * rpm:.0f} rpm)"
     )
     print(
-        f"dampers locked (journal held):    {speeds.locked_rad_s:.2f} rad/s "
+        f"dampers locked (journal held):    {speeds.locked_rad_s:.1f} rad/s "
         f"({speeds.locked_rad_s * rpm:.0f} rpm)"
     )
 

@@ -26,7 +26,7 @@ from typing import Any
 
 from mrsfd import _core
 from mrsfd.errors import ConfigError, InvalidInputError
-from mrsfd.model import Model, _ARTICLE
+from mrsfd.model import _ARTICLE, Model
 from mrsfd.results import SimulationResult
 from mrsfd.schedules import (
     ConstantCurrent,
@@ -58,7 +58,9 @@ class Config:
 
     model: Model = dataclasses.field(default_factory=Model)
     speed: SpeedSchedule = dataclasses.field(default_factory=CosineRamp.article_run_up)
-    current: CurrentSchedule = dataclasses.field(default_factory=lambda: ConstantCurrent(1.0))
+    current: CurrentSchedule = dataclasses.field(
+        default_factory=lambda: ConstantCurrent(1.0)
+    )
     options: SimulationOptions = dataclasses.field(default_factory=SimulationOptions)
 
     @classmethod
@@ -72,7 +74,11 @@ class Config:
 
     def simulate(self, **overrides: Any) -> SimulationResult:
         """Run this configuration; keyword arguments override options (``t_end_s=11.5``, ...)."""
-        options = dataclasses.replace(self.options, **overrides) if overrides else self.options
+        options = (
+            dataclasses.replace(self.options, **overrides)
+            if overrides
+            else self.options
+        )
         return run(self.model, self.speed, self.current, options)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
@@ -91,7 +97,9 @@ class Config:
             if lines:
                 lines.append("")
             lines.append(f"[{section}]")
-            lines.extend(f"{key} = {_toml_value(value)}" for key, value in table.items())
+            lines.extend(
+                f"{key} = {_toml_value(value)}" for key, value in table.items()
+            )
         return "\n".join(lines) + "\n"
 
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -109,7 +117,9 @@ def load_config(path: str | os.PathLike[str]) -> Config:
     try:
         text = Path(path).read_bytes().decode("utf-8")
     except OSError as exc:
-        raise ConfigError(f"cannot read configuration {os.fspath(path)}: {exc.strerror}") from None
+        raise ConfigError(
+            f"cannot read configuration {os.fspath(path)}: {exc.strerror}"
+        ) from None
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{os.fspath(path)}: not UTF-8 text ({exc.reason})") from None
     return loads_config(text, source=os.fspath(path))
@@ -125,7 +135,9 @@ def loads_config(text: str, *, source: str = "<string>") -> Config:
         return _from_document(document, source)
     except ConfigError:
         raise
-    except InvalidInputError as exc:  # the core's (or a schedule's) message names section.key
+    except (
+        InvalidInputError
+    ) as exc:  # the core's (or a schedule's) message names section.key
         raise ConfigError(f"{source}: {exc}") from None
 
 
@@ -133,9 +145,13 @@ def _from_document(document: Mapping[str, Any], source: str) -> Config:
     for name, table in document.items():
         if name not in _SECTIONS:
             what = f"section [{name}]" if isinstance(table, dict) else f"key {name}"
-            raise ConfigError(f"{source}: unknown {what} (allowed sections: {', '.join(_SECTIONS)})")
+            raise ConfigError(
+                f"{source}: unknown {what} (allowed sections: {', '.join(_SECTIONS)})"
+            )
         if not isinstance(table, dict):
-            raise ConfigError(f"{source}: {name} must be a section [{name}], not a value")
+            raise ConfigError(
+                f"{source}: {name} must be a section [{name}], not a value"
+            )
 
     model_data: dict[str, dict[str, Any]] = {}
     for section in _MODEL_SECTIONS:
@@ -147,7 +163,9 @@ def _from_document(document: Mapping[str, Any], source: str) -> Config:
 
     config = Config(model=model)
     if "speed" in document:
-        config = config.replace(speed=speed_from_dict(_check_schedule(source, "speed", document)))
+        config = config.replace(
+            speed=speed_from_dict(_check_schedule(source, "speed", document))
+        )
     if "current" in document:
         current = current_from_dict(_check_schedule(source, "current", document))
         config = config.replace(current=current)
@@ -193,7 +211,9 @@ def _allowed_range(section: str, key: str) -> str:
     return "a number"
 
 
-def _check_schedule(source: str, section: str, document: Mapping[str, Any]) -> dict[str, Any]:
+def _check_schedule(
+    source: str, section: str, document: Mapping[str, Any]
+) -> dict[str, Any]:
     """Types of a [speed] or [current] table: kind a string, numbers, arrays of numbers."""
     table = dict(document[section])
     for key, value in table.items():

@@ -1,9 +1,9 @@
 """Linear analysis of the rotor: the two critical speeds stated in the article (SPEC §3).
 
-    >>> import mrsfd
-    >>> speeds = mrsfd.critical_speeds()
-    >>> round(speeds.free_rad_s, 1), round(speeds.locked_rad_s, 1)
-    (169.4, 228.0)
+>>> import mrsfd
+>>> speeds = mrsfd.critical_speeds()
+>>> round(speeds.free_rad_s, 1), round(speeds.locked_rad_s, 1)
+(169.4, 228.0)
 """
 
 from __future__ import annotations

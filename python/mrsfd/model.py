@@ -29,7 +29,15 @@ import numpy as np
 from mrsfd import _core
 from mrsfd.errors import InvalidInputError, _as_float, _as_int, _invalid
 
-__all__ = ["Damper", "FilmForce", "FilmModel", "Model", "MrFluid", "Rotor", "film_force"]
+__all__ = [
+    "Damper",
+    "FilmForce",
+    "FilmModel",
+    "Model",
+    "MrFluid",
+    "Rotor",
+    "film_force",
+]
 
 # The article's rotor as the core defines it; the dataclass defaults below are read from it.
 _ARTICLE: dict[str, dict[str, Any]] = _core.default_model()
@@ -50,7 +58,9 @@ class FilmModel(enum.Enum):
     RIGID = "rigid"
 
     @classmethod
-    def parse(cls, value: FilmModel | str, field: str = "damper.film_model") -> FilmModel:
+    def parse(
+        cls, value: FilmModel | str, field: str = "damper.film_model"
+    ) -> FilmModel:
         """A FilmModel from itself or its name as written in the TOML (``"biviscous"``, ...)."""
         if isinstance(value, cls):
             return value
@@ -59,6 +69,9 @@ class FilmModel(enum.Enum):
         except ValueError:
             allowed = "one of " + ", ".join(f'"{m.value}"' for m in cls)
             raise _invalid(field, value, allowed) from None
+
+
+_ARTICLE_FILM_MODEL = FilmModel(_ARTICLE["damper"]["film_model"])
 
 
 class _Section:
@@ -112,7 +125,9 @@ class Rotor(_Section):
     #: k, the shaft bending stiffness.
     shaft_stiffness_n_per_m: float = _ARTICLE["rotor"]["shaft_stiffness_n_per_m"]
     #: k_D, the stiffness of each of the two cage springs.
-    cage_spring_stiffness_n_per_m: float = _ARTICLE["rotor"]["cage_spring_stiffness_n_per_m"]
+    cage_spring_stiffness_n_per_m: float = _ARTICLE["rotor"][
+        "cage_spring_stiffness_n_per_m"
+    ]
     #: b_P, the external (environment) damping of the disc.
     external_damping_n_s_per_m: float = _ARTICLE["rotor"]["external_damping_n_s_per_m"]
     #: η_M, the shaft material damping as a time constant (b_M = η_M k).
@@ -136,7 +151,7 @@ class Damper(_Section):
     #: c, the width of the damper clearance.
     clearance_m: float = _ARTICLE["damper"]["clearance_m"]
     #: The film model (a FilmModel; its name is accepted and converted).
-    film_model: FilmModel = FilmModel(_ARTICLE["damper"]["film_model"])
+    film_model: FilmModel = _ARTICLE_FILM_MODEL
 
 
 @dataclass(frozen=True)
@@ -150,7 +165,9 @@ class MrFluid(_Section):
     #: η_C, the viscosity in the core (must exceed η).
     core_viscosity_pa_s: float = _ARTICLE["fluid"]["core_viscosity_pa_s"]
     #: k_y in τ_y = k_y B^(n_y), B in tesla.
-    yield_stress_coefficient_pa: float = _ARTICLE["fluid"]["yield_stress_coefficient_pa"]
+    yield_stress_coefficient_pa: float = _ARTICLE["fluid"][
+        "yield_stress_coefficient_pa"
+    ]
     #: n_y.
     yield_stress_exponent: float = _ARTICLE["fluid"]["yield_stress_exponent"]
     #: μ_MR.
@@ -159,7 +176,11 @@ class MrFluid(_Section):
     damper_design_parameter: float = _ARTICLE["fluid"]["damper_design_parameter"]
 
 
-_SECTIONS: dict[str, type[_Section]] = {"rotor": Rotor, "damper": Damper, "fluid": MrFluid}
+_SECTIONS: dict[str, type[_Section]] = {
+    "rotor": Rotor,
+    "damper": Damper,
+    "fluid": MrFluid,
+}
 
 
 @dataclass(frozen=True)
@@ -196,8 +217,15 @@ class Model:
         """The model from a nested dict; missing keys take the article's value, unknown keys fail."""
         for key in data:
             if key not in _SECTIONS:
-                raise InvalidInputError(f"unknown section {key} (allowed: {', '.join(_SECTIONS)})")
-        return cls(**{name: kind.from_dict(data.get(name, {})) for name, kind in _SECTIONS.items()})
+                raise InvalidInputError(
+                    f"unknown section {key} (allowed: {', '.join(_SECTIONS)})"
+                )
+        return cls(
+            **{
+                name: kind.from_dict(data.get(name, {}))
+                for name, kind in _SECTIONS.items()
+            }
+        )
 
     def replace(self, **changes: Any) -> Model:
         """A copy with some parts changed, validated again.
@@ -206,7 +234,9 @@ class Model:
         (``disc_mass_kg=300.0``, ``film_model=FilmModel.NEWTONIAN``): the field names are unique
         across the three sections.
         """
-        sections = {name: changes.pop(name) for name in list(changes) if name in _SECTIONS}
+        sections = {
+            name: changes.pop(name) for name in list(changes) if name in _SECTIONS
+        }
         per_section: dict[str, dict[str, Any]] = {name: {} for name in _SECTIONS}
         for key, value in changes.items():
             for name, kind in _SECTIONS.items():

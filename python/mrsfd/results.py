@@ -162,7 +162,9 @@ class SimulationResult:
         try:
             import pandas as pd
         except ImportError as exc:  # pragma: no cover - depends on the environment
-            raise ImportError("to_dataframe() needs pandas: pip install pandas") from exc
+            raise ImportError(
+                "to_dataframe() needs pandas: pip install pandas"
+            ) from exc
         return pd.DataFrame({name: getattr(self, name) for name in _ARRAYS})
 
     def summary(self) -> dict[str, Any]:

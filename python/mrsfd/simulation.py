@@ -1,9 +1,9 @@
 """``simulate``: one run of the rotor through its schedules (SPEC §3–§5), and its options.
 
-    >>> import mrsfd
-    >>> result = mrsfd.simulate()                      # the article: ψ = 240°, 1 A, run-up
-    >>> round(result.max_radial_displacement * 1e6)    # μm; SPEC §8 quotes 453
-    453
+>>> import mrsfd
+>>> result = mrsfd.simulate()                      # the article: ψ = 240°, 1 A, run-up
+>>> round(result.max_radial_displacement * 1e6)    # μm; SPEC §8 quotes 453
+453
 """
 
 from __future__ import annotations
@@ -103,7 +103,12 @@ class SimulationOptions:
 
         Errors name the key as ``simulation.<key>``; unknown keys fail.
         """
-        return cls(**{key: check_option(key, value, f"simulation.{key}") for key, value in data.items()})
+        return cls(
+            **{
+                key: check_option(key, value, f"simulation.{key}")
+                for key, value in data.items()
+            }
+        )
 
 
 def check_option(name: str, value: Any, field: str | None = None) -> Any:
@@ -139,7 +144,9 @@ def check_option(name: str, value: Any, field: str | None = None) -> Any:
         if not isinstance(value, bool):
             raise _invalid(field, value, "true or false")
         return value
-    raise _invalid(field, name, "one of " + ", ".join(SimulationOptions.__dataclass_fields__))
+    raise _invalid(
+        field, name, "one of " + ", ".join(SimulationOptions.__dataclass_fields__)
+    )
 
 
 _OPTIONAL = (
@@ -228,9 +235,13 @@ def simulate(
     if not isinstance(model, Model):
         raise TypeError(f"model must be a mrsfd.Model, not {type(model).__name__}")
     if not isinstance(speed, SpeedSchedule):
-        raise TypeError(f"speed must be a mrsfd speed schedule, not {type(speed).__name__}")
+        raise TypeError(
+            f"speed must be a mrsfd speed schedule, not {type(speed).__name__}"
+        )
     if not isinstance(current, CurrentSchedule):
-        raise TypeError(f"current must be a mrsfd current schedule, not {type(current).__name__}")
+        raise TypeError(
+            f"current must be a mrsfd current schedule, not {type(current).__name__}"
+        )
     options = SimulationOptions(
         unbalance_phase_deg=unbalance_phase_deg,
         t_end_s=t_end_s,
@@ -249,8 +260,15 @@ def simulate(
 
 
 def run(
-    model: Model, speed: SpeedSchedule, current: CurrentSchedule, options: SimulationOptions
+    model: Model,
+    speed: SpeedSchedule,
+    current: CurrentSchedule,
+    options: SimulationOptions,
 ) -> SimulationResult:
     """``simulate`` with the options already gathered in one object (what ``Config`` holds)."""
-    raw = _core.simulate(model.to_dict(), speed.to_dict(), current.to_dict(), options.to_dict())
-    return SimulationResult.from_core(raw, model=model, speed=speed, current=current, options=options)
+    raw = _core.simulate(
+        model.to_dict(), speed.to_dict(), current.to_dict(), options.to_dict()
+    )
+    return SimulationResult.from_core(
+        raw, model=model, speed=speed, current=current, options=options
+    )

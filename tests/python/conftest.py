@@ -7,13 +7,17 @@ import os
 # Plots render off-screen, in every process the tests start.
 os.environ["MPLBACKEND"] = "Agg"
 
-import pytest  # noqa: E402
-
-import mrsfd  # noqa: E402
+import mrsfd
+import pytest
 
 # A short piece of the article's run-up: the settled orbit at t_0 = 10.2 s, then 0.3 s of
 # acceleration. It exercises every part of a run in a fraction of the full run's cost.
 SHORT = {"t_end_s": 10.5, "window_s": (10.2, 10.5)}
+
+
+@pytest.fixture(scope="session")
+def short_options() -> dict:
+    return dict(SHORT)
 
 
 @pytest.fixture(scope="session")

@@ -5,10 +5,9 @@ from __future__ import annotations
 import math
 import pickle
 
+import mrsfd
 import numpy as np
 import pytest
-
-import mrsfd
 from mrsfd.schedules import (
     ConstantCurrent,
     ConstantSpeed,
@@ -23,7 +22,12 @@ from mrsfd.schedules import (
 
 def test_article_run_up_and_run_down_spec_section_2():
     up = CosineRamp.article_run_up()
-    assert (up.from_rad_s, up.to_rad_s, up.start_s, up.duration_s) == (150.0, 250.0, 10.2, 1.0)
+    assert (up.from_rad_s, up.to_rad_s, up.start_s, up.duration_s) == (
+        150.0,
+        250.0,
+        10.2,
+        1.0,
+    )
     assert not up.is_run_down
     down = CosineRamp.article_run_down()
     assert (down.from_rad_s, down.to_rad_s, down.start_s, down.duration_s) == (
@@ -38,10 +42,17 @@ def test_article_run_up_and_run_down_spec_section_2():
 
 def test_drop_and_rise():
     drop = LinearCurrentRamp.drop(start_s=10.5, duration_s=0.6)
-    assert (drop.from_a, drop.to_a, drop.start_s, drop.duration_s) == (1.0, 0.0, 10.5, 0.6)
+    assert (drop.from_a, drop.to_a, drop.start_s, drop.duration_s) == (
+        1.0,
+        0.0,
+        10.5,
+        0.6,
+    )
     rise = LinearCurrentRamp.rise(10.5, 0.6, to_a=0.8)
     assert (rise.from_a, rise.to_a) == (0.0, 0.8)
-    assert LinearCurrentRamp.drop(10.67, 0.0).duration_s == 0.0  # a sudden switch is allowed
+    assert (
+        LinearCurrentRamp.drop(10.67, 0.0).duration_s == 0.0
+    )  # a sudden switch is allowed
 
 
 @pytest.mark.parametrize(
@@ -58,7 +69,9 @@ def test_drop_and_rise():
 def test_dict_round_trip_pickle_equality_hash(schedule):
     d = schedule.to_dict()
     back = (
-        speed_from_dict(d) if isinstance(schedule, mrsfd.SpeedSchedule) else current_from_dict(d)
+        speed_from_dict(d)
+        if isinstance(schedule, mrsfd.SpeedSchedule)
+        else current_from_dict(d)
     )
     assert back == schedule and hash(back) == hash(schedule)
     assert pickle.loads(pickle.dumps(schedule)) == schedule
@@ -83,13 +96,28 @@ def test_same_parameters_different_kinds_are_not_equal():
 @pytest.mark.parametrize(
     ("make", "field"),
     [
-        (lambda: TabulatedSpeed([0.0, 2.0, 1.0], [1.0, 2.0, 3.0]), r"speed\.time_s\[2\]"),
-        (lambda: TabulatedSpeed([0.0, 1.0, 1.0], [1.0, 2.0, 3.0]), r"speed\.time_s\[2\]"),
+        (
+            lambda: TabulatedSpeed([0.0, 2.0, 1.0], [1.0, 2.0, 3.0]),
+            r"speed\.time_s\[2\]",
+        ),
+        (
+            lambda: TabulatedSpeed([0.0, 1.0, 1.0], [1.0, 2.0, 3.0]),
+            r"speed\.time_s\[2\]",
+        ),
         (lambda: TabulatedSpeed([0.0, math.nan], [1.0, 2.0]), r"speed\.time_s\[1\]"),
-        (lambda: TabulatedSpeed([0.0, 1.0], [1.0, math.nan]), r"speed\.speed_rad_s\[1\]"),
+        (
+            lambda: TabulatedSpeed([0.0, 1.0], [1.0, math.nan]),
+            r"speed\.speed_rad_s\[1\]",
+        ),
         (lambda: TabulatedSpeed([0.0, 1.0, 2.0], [1.0, 2.0]), r"speed\."),
-        (lambda: TabulatedCurrent([0.0, 2.0, 1.0], [1.0, 1.0, 0.0]), r"current\.time_s\[2\]"),
-        (lambda: TabulatedCurrent([0.0, 1.0], [math.nan, 0.0]), r"current\.current_a\[0\]"),
+        (
+            lambda: TabulatedCurrent([0.0, 2.0, 1.0], [1.0, 1.0, 0.0]),
+            r"current\.time_s\[2\]",
+        ),
+        (
+            lambda: TabulatedCurrent([0.0, 1.0], [math.nan, 0.0]),
+            r"current\.current_a\[0\]",
+        ),
         (lambda: ConstantSpeed(math.nan), r"speed\.speed_rad_s"),
         (lambda: CosineRamp(150.0, 250.0, 10.2, math.nan), r"speed\.duration_s"),
         (lambda: CosineRamp(150.0, 250.0, math.inf, 1.0), r"speed\.start_s"),
@@ -103,7 +131,9 @@ def test_invalid_schedules_name_the_field(make, field):
         make()
 
 
-@pytest.mark.parametrize("bad", ["0,1,2", [[0.0, 1.0], [2.0, 3.0]], ["a", "b"], None, 3.0])
+@pytest.mark.parametrize(
+    "bad", ["0,1,2", [[0.0, 1.0], [2.0, 3.0]], ["a", "b"], None, 3.0]
+)
 def test_tables_must_be_one_dimensional_numbers(bad):
     with pytest.raises(mrsfd.InvalidInputError, match=r"speed\.time_s"):
         TabulatedSpeed(bad, [1.0, 2.0])
@@ -124,7 +154,9 @@ def test_from_dict_errors():
     with pytest.raises(mrsfd.InvalidInputError, match=r"unknown key current\.current"):
         current_from_dict({"kind": "constant", "current": 1.0})
     with pytest.raises(mrsfd.InvalidInputError, match=r"missing current\.to_a"):
-        current_from_dict({"kind": "linear_ramp", "from_a": 1.0, "start_s": 1, "duration_s": 1})
+        current_from_dict(
+            {"kind": "linear_ramp", "from_a": 1.0, "start_s": 1, "duration_s": 1}
+        )
 
 
 def test_replace_validates_again():

@@ -13,7 +13,14 @@ independent of it and literal to SPEC.md, not fast:
   |φ − φ_v| < π/2, split at the angles where Z_C = L_D/2 (where W(φ) has a kink).
 
 Run ``python tests/reference/film_reference.py`` (from the repository root) to regenerate
-``tests/data/film_force_reference.json``.
+``tests/data/film_force_reference.json`` (about 50 s).
+
+Accuracy. Each case is evaluated at two tolerance levels (FINE, COARSE); the stored
+``estimated_rel_error`` is their difference, floored at 1e-12 for the MR models (1e-14 for a
+Newtonian film). During development W(φ) was compared with a 30-digit mpmath evaluation of the
+same equations (agreement 1e-15 typically, a few 1e-12 at worst next to a kink angle) and the
+circumferential quad with a t³-graded composite Gauss-Legendre rule (agreement ~1e-15), so the
+stored forces are good to about 1e-12 relative or better.
 
 Units are SI throughout: metres, m/s, ampere, newton.
 """
@@ -389,15 +396,45 @@ def reference_cases() -> list[dict]:
     add("centred, v=(0.01,0)", "newtonian", 0.0, (0.0, 0.0), (0.01, 0.0))
     # Biviscous regimes: core fills the damper / kinks near the arc ends / mostly outer flow.
     add("centred, slow: core everywhere", "biviscous", 1.0, (0.0, 0.0), (1e-5, 0.0))
-    add("centred, kinks inside the arc", "biviscous", 1.0, (0.0, 0.0), _polar(1e-4, 130.0))
+    add(
+        "centred, kinks inside the arc",
+        "biviscous",
+        1.0,
+        (0.0, 0.0),
+        _polar(1e-4, 130.0),
+    )
     add("eccentric, tangential velocity", "biviscous", 0.2, (0.4 * c, 0.0), (0.0, 0.05))
-    add("eccentric 0.8c, misaligned v", "biviscous", 1.0, _polar(0.8 * c, 30.0), (-0.1, 0.2))
+    add(
+        "eccentric 0.8c, misaligned v",
+        "biviscous",
+        1.0,
+        _polar(0.8 * c, 30.0),
+        (-0.1, 0.2),
+    )
     add("eccentric, fast", "biviscous", 0.5, (0.0, -0.5 * c), _polar(0.5, 200.0))
-    add("eccentric, slow misaligned", "biviscous", 1.0, (-0.6 * c, 0.3 * c), (0.001, -0.002))
-    add("eccentric 0.73c, very slow", "biviscous", 0.05, (0.2 * c, -0.7 * c), (1e-5, 3e-5))
+    add(
+        "eccentric, slow misaligned",
+        "biviscous",
+        1.0,
+        (-0.6 * c, 0.3 * c),
+        (0.001, -0.002),
+    )
+    add(
+        "eccentric 0.73c, very slow",
+        "biviscous",
+        0.05,
+        (0.2 * c, -0.7 * c),
+        (1e-5, 3e-5),
+    )
     # Bingham at eccentric positions.
     add("eccentric, misaligned", "bingham", 0.5, (0.5 * c, 0.2 * c), (0.0, -0.02))
-    add("eccentric 0.8c, very slow", "bingham", 1.0, _polar(0.8 * c, 120.0), _polar(1e-5, 45.0))
+    add(
+        "eccentric 0.8c, very slow",
+        "bingham",
+        1.0,
+        _polar(0.8 * c, 120.0),
+        _polar(1e-5, 45.0),
+    )
     # Newtonian at eccentric positions.
     add("eccentric 0.8c, tangential", "newtonian", 0.0, (0.8 * c, 0.0), (0.0, 0.1))
     add("eccentric 0.5c, fast", "newtonian", 0.0, _polar(0.5 * c, 225.0), (0.3, -0.1))
@@ -405,7 +442,13 @@ def reference_cases() -> list[dict]:
     # Centred circular orbits, Newtonian: closed form known (see circular_orbit_newtonian).
     for eps, omega in ((0.2, 100.0), (0.5, 200.0), (0.8, 150.0)):
         e = eps * c
-        add(f"circular orbit eps={eps}, omega={omega}", "newtonian", 0.0, (e, 0.0), (0.0, e * omega))
+        add(
+            f"circular orbit eps={eps}, omega={omega}",
+            "newtonian",
+            0.0,
+            (e, 0.0),
+            (0.0, e * omega),
+        )
         cases[-1]["closed_form"] = {"eps": eps, "omega_rad_s": omega}
     return cases
 

@@ -8,6 +8,7 @@ models, and an independent circumferential quadrature.
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import sys
@@ -18,7 +19,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import film_reference as fr  # noqa: E402
+import film_reference as fr
 
 P = fr.ARTICLE_PARAMS
 C = P["c"]
@@ -196,12 +197,12 @@ def _graded_gauss_force(current, yd, zd, vy, vz, model, n):
     x, w = np.polynomial.legendre.leggauss(n)
     t, wt = 0.5 * (x + 1.0), 0.5 * w
     fy = fz = 0.0
-    for lo, hi in zip(pts[:-1], pts[1:]):
+    for lo, hi in itertools.pairwise(pts):
         mid = 0.5 * (lo + hi)
         for edge in (lo, hi):
             phis = edge + (mid - edge) * t**3
             jac = abs(mid - edge) * 3.0 * t**2
-            for phi, weight in zip(phis, wt * jac):
+            for phi, weight in zip(phis, wt * jac, strict=True):
                 load = fr.axial_load(P, current, yd, zd, vy, vz, phi, model)
                 fy -= 2.0 * P["R_D"] * load * math.cos(phi) * weight
                 fz -= 2.0 * P["R_D"] * load * math.sin(phi) * weight

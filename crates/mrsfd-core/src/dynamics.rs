@@ -45,6 +45,7 @@ pub struct Rotordynamics {
     eccentricity: f64,
     weight: f64,
     support: FilmModel,
+    clearance: f64,
     film: Option<Film>,
 }
 
@@ -67,12 +68,18 @@ impl Rotordynamics {
             eccentricity: r.unbalance_eccentricity_m,
             weight: r.disc_mass_kg * r.gravity_m_per_s2,
             support: model.damper.film_model,
+            clearance: model.damper.clearance_m,
             film: Film::new(model, quadrature)?,
         })
     }
 
     pub fn film(&self) -> Option<&Film> {
         self.film.as_ref()
+    }
+
+    /// Length scale of the problem (the damper clearance), for tolerances and norms.
+    pub fn length_scale(&self) -> f64 {
+        self.clearance
     }
 
     pub fn is_rigid(&self) -> bool {

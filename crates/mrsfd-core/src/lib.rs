@@ -4,10 +4,16 @@
 pub mod dynamics;
 pub mod error;
 pub mod film;
+pub mod integrate;
+pub mod linear;
 pub mod model;
+pub mod periodic;
 pub mod schedule;
+pub mod simulate;
 
 pub use error::{MrsfdError, Result};
 pub use film::{Film, FilmForce, FilmQuadrature};
+pub use integrate::{Method, StepControl};
 pub use model::{Damper, FilmModel, Model, MrFluid, Rotor};
 pub use schedule::{CurrentSchedule, SpeedSchedule};
+pub use simulate::{simulate, Initial, Simulation, SimulationOptions};

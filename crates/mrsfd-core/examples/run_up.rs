@@ -1,0 +1,41 @@
+//! Quick look at one run-up: `cargo run --release --example run_up -- [method] [current] [rtol]`.
+use mrsfd_core::*;
+use std::time::Instant;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let method = Method::parse(args.get(1).map(String::as_str).unwrap_or("esdirk34")).unwrap();
+    let current: f64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(1.0);
+    let rtol: f64 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(1e-8);
+    let points: usize = args.get(4).map(|s| s.parse().unwrap()).unwrap_or(24);
+    let mut options = SimulationOptions::default();
+    options.control.method = method;
+    options.control.rtol = rtol;
+    options.control.atol_m = rtol * 1e-3;
+    options.quadrature.arc_points = points;
+    let t = Instant::now();
+    let sim = simulate(
+        &Model::article(),
+        &SpeedSchedule::article_run_up(),
+        &CurrentSchedule::Constant { current_a: current },
+        &options,
+    );
+    let wall = t.elapsed().as_secs_f64();
+    match sim {
+        Ok(s) => println!(
+            "R = {:.4} um at {:.4} s; run max {:.4} um; hmin {:.2} um; steps {} rej {} rhs {} film {} jac {} periodic {}; wall {:.3} s",
+            s.max_radial_window.value * 1e6,
+            s.max_radial_window.time,
+            s.max_radial_run.value * 1e6,
+            s.min_film_thickness.value * 1e6,
+            s.stats.solver.steps,
+            s.stats.solver.rejected_steps,
+            s.stats.rhs_evaluations,
+            s.stats.film_force_evaluations,
+            s.stats.solver.jacobian_evaluations,
+            s.stats.periodic_iterations,
+            wall
+        ),
+        Err(e) => println!("error: {e} (wall {wall:.3} s)"),
+    }
+}

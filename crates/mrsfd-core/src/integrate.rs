@@ -1,0 +1,334 @@
+//! Time integration of one smooth segment with diffsol.
+//!
+//! A segment lies between two declared discontinuities of the schedules, so the
+//! solver restarts (order 1, fresh history) at every kink or jump instead of
+//! discovering it by step rejections.
+
+use crate::dynamics::{Counters, Drive, Rotordynamics};
+use crate::error::{positive, MrsfdError, Result};
+use crate::schedule::{CurrentPiece, SpeedPiece};
+use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
+use std::cell::{Cell, RefCell};
+
+type Mat = NalgebraMat<f64>;
+type Lu = NalgebraLU<f64>;
+
+/// Integration method (all from diffsol).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Variable-order BDF/NDF (stiff).
+    Bdf,
+    /// ESDIRK 3(4), L-stable (stiff).
+    Esdirk34,
+    /// TR-BDF2 (stiff, low order).
+    TrBdf2,
+    /// Tsitouras 5(4), explicit.
+    Tsit45,
+}
+
+impl Method {
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "bdf" => Ok(Method::Bdf),
+            "esdirk34" => Ok(Method::Esdirk34),
+            "tr_bdf2" => Ok(Method::TrBdf2),
+            "tsit45" => Ok(Method::Tsit45),
+            other => Err(MrsfdError::invalid(
+                "options.method",
+                other,
+                "one of \"bdf\", \"esdirk34\", \"tr_bdf2\", \"tsit45\"",
+            )),
+        }
+    }
+}
+
+/// Error control of the integrator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepControl {
+    pub method: Method,
+    pub rtol: f64,
+    /// Absolute tolerance on displacements, m; velocities get atol · ω_ref.
+    pub atol_m: f64,
+    pub max_steps: usize,
+}
+
+impl Default for StepControl {
+    fn default() -> Self {
+        StepControl {
+            method: Method::Esdirk34,
+            rtol: 1e-8,
+            atol_m: 1e-11,
+            max_steps: 2_000_000,
+        }
+    }
+}
+
+impl StepControl {
+    pub fn validate(&self) -> Result<()> {
+        positive("options.rtol", self.rtol)?;
+        if self.rtol >= 1e-2 || self.rtol < 1e-14 {
+            return Err(MrsfdError::invalid("options.rtol", self.rtol, "1e-14 ≤ rtol < 1e-2"));
+        }
+        positive("options.atol", self.atol_m)?;
+        if self.max_steps == 0 {
+            return Err(MrsfdError::invalid("options.max_steps", 0, "at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// Solver work over one or more segments.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SolverStats {
+    pub steps: u64,
+    pub rejected_steps: u64,
+    pub jacobian_evaluations: u64,
+    pub nonlinear_failures: u64,
+}
+
+impl SolverStats {
+    pub fn add(&mut self, other: &SolverStats) {
+        self.steps += other.steps;
+        self.rejected_steps += other.rejected_steps;
+        self.jacobian_evaluations += other.jacobian_evaluations;
+        self.nonlinear_failures += other.nonlinear_failures;
+    }
+}
+
+/// What an accepted step shows its observer: the interval and the dense output on it.
+pub struct StepView<'s> {
+    pub t_prev: f64,
+    pub t: f64,
+    pub state_at: &'s dyn Fn(f64) -> [f64; 6],
+    pub rate_at: &'s dyn Fn(f64) -> [f64; 6],
+}
+
+/// Everything fixed over one segment.
+pub struct Segment<'a> {
+    pub dynamics: &'a Rotordynamics,
+    pub speed: SpeedPiece,
+    pub current: CurrentPiece,
+    pub unbalance_phase: f64,
+    pub counters: &'a Counters,
+    /// Last journal velocity, the warm start of the next journal solve.
+    pub journal_guess: &'a Cell<[f64; 2]>,
+}
+
+impl Segment<'_> {
+    fn drive(&self, t: f64) -> Drive {
+        let r = self.speed.at(t);
+        Drive {
+            unbalance_angle: r.angle + self.unbalance_phase,
+            speed: r.speed,
+            acceleration: r.acceleration,
+            current: self.current.at(t),
+        }
+    }
+
+    /// Right-hand side for diffsol: failures are kept aside and signalled with NaN,
+    /// so the solver retries with a smaller step and reports only persistent ones.
+    fn rhs(&self, x: &[f64], t: f64, out: &mut [f64], failure: &RefCell<Option<MrsfdError>>) {
+        let xs: [f64; 6] = x.try_into().expect("state of length 6");
+        match self.dynamics.derivative(&xs, &self.drive(t), self.journal_guess.get(), self.counters) {
+            Ok((dx, w)) => {
+                out.copy_from_slice(&dx);
+                self.journal_guess.set(w);
+            }
+            Err(e) => {
+                out.fill(f64::NAN);
+                *failure.borrow_mut() = Some(with_time(e, t));
+            }
+        }
+    }
+
+    /// Integrate from (t0, x0) to t1, calling `observe` after every accepted step.
+    /// `h0` carries the step size from one segment into the next.
+    pub fn integrate(
+        &self,
+        control: &StepControl,
+        t0: f64,
+        t1: f64,
+        x0: [f64; 6],
+        h0: &mut f64,
+        stats: &mut SolverStats,
+        observe: &mut dyn FnMut(&StepView) -> Result<()>,
+    ) -> Result<[f64; 6]> {
+        let failure = RefCell::new(None);
+        let omega_ref = self.speed.at(t0).speed.max(1.0);
+        let length_scale = self.dynamics.length_scale();
+        let scales = [
+            length_scale,
+            length_scale,
+            length_scale * omega_ref,
+            length_scale * omega_ref,
+            length_scale,
+            length_scale,
+        ];
+        let atol: Vec<f64> = scales
+            .iter()
+            .map(|s| control.atol_m * s / length_scale)
+            .collect();
+        let rhs = |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| self.rhs(x, t, y, &failure);
+        // Jacobian–vector products by a forward difference scaled per component:
+        // the Jacobian only steers Newton, it does not set the accuracy.
+        let jvp = |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
+            let mut delta = f64::INFINITY;
+            for i in 0..6 {
+                if v[i] != 0.0 {
+                    delta = delta.min(1e-7 * (x[i].abs() + scales[i]) / v[i].abs());
+                }
+            }
+            if !delta.is_finite() {
+                y.fill(0.0);
+                return;
+            }
+            let mut f0 = [0.0; 6];
+            let mut f1 = [0.0; 6];
+            let mut xp = [0.0; 6];
+            for i in 0..6 {
+                xp[i] = x[i] + delta * v[i];
+            }
+            let guess = self.journal_guess.get();
+            self.rhs(x, t, &mut f0, &failure);
+            self.rhs(&xp, t, &mut f1, &failure);
+            self.journal_guess.set(guess);
+            for i in 0..6 {
+                y[i] = (f1[i] - f0[i]) / delta;
+            }
+        };
+        let problem = OdeBuilder::<Mat>::new()
+            .t0(t0)
+            .h0((*h0).min(t1 - t0))
+            .rtol(control.rtol)
+            .atol(atol)
+            .rhs_implicit(rhs, jvp)
+            .init(move |_p, _t, y| y.copy_from_slice(&x0), 6)
+            .build()
+            .map_err(|e| solver_error(t0, e))?;
+
+        macro_rules! run {
+            ($solver:expr) => {{
+                let mut solver = $solver.map_err(|e| solver_error(t0, e))?;
+                solver.set_stop_time(t1).map_err(|e| solver_error(t0, e))?;
+                let mut t_prev = t0;
+                let mut taken = 0usize;
+                loop {
+                    match solver.step() {
+                        Ok(reason) => {
+                            let t = solver.state().t;
+                            let state_at = |tq: f64| -> [f64; 6] {
+                                let mut out = [0.0; 6];
+                                match solver.interpolate(tq) {
+                                    Ok(v) => {
+                                        for (i, o) in out.iter_mut().enumerate() {
+                                            *o = v.get_index(i);
+                                        }
+                                    }
+                                    Err(_) => out.fill(f64::NAN),
+                                }
+                                out
+                            };
+                            let rate_at = |tq: f64| -> [f64; 6] {
+                                let mut out = [0.0; 6];
+                                match solver.interpolate_dy(tq) {
+                                    Ok(v) => {
+                                        for (i, o) in out.iter_mut().enumerate() {
+                                            *o = v.get_index(i);
+                                        }
+                                    }
+                                    Err(_) => out.fill(f64::NAN),
+                                }
+                                out
+                            };
+                            observe(&StepView {
+                                t_prev,
+                                t,
+                                state_at: &state_at,
+                                rate_at: &rate_at,
+                            })?;
+                            t_prev = t;
+                            taken += 1;
+                            if matches!(reason, OdeSolverStopReason::TstopReached) {
+                                break;
+                            }
+                            if stats.steps + taken as u64 >= control.max_steps as u64 {
+                                return Err(MrsfdError::Solver {
+                                    time_s: t,
+                                    reason: format!("max_steps = {} reached", control.max_steps),
+                                });
+                            }
+                        }
+                        Err(e) => {
+                            return Err(failure.borrow_mut().take().unwrap_or_else(|| solver_error(t_prev, e)));
+                        }
+                    }
+                }
+                let s = solver.get_statistics();
+                stats.add(&SolverStats {
+                    steps: s.number_of_steps as u64,
+                    rejected_steps: s.number_of_error_test_failures as u64,
+                    jacobian_evaluations: s.number_of_linear_solver_setups as u64,
+                    nonlinear_failures: s.number_of_nonlinear_solver_fails as u64,
+                });
+                *h0 = solver.state().h.abs();
+                let y = solver.state().y;
+                let mut out = [0.0; 6];
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = y.get_index(i);
+                }
+                out
+            }};
+        }
+
+        let x1 = match control.method {
+            Method::Bdf => run!(problem.bdf::<Lu>()),
+            Method::Esdirk34 => run!(problem.esdirk34::<Lu>()),
+            Method::TrBdf2 => run!(problem.tr_bdf2::<Lu>()),
+            Method::Tsit45 => run!(problem.tsit45()),
+        };
+        if x1.iter().any(|v| !v.is_finite()) {
+            return Err(failure
+                .borrow_mut()
+                .take()
+                .unwrap_or(MrsfdError::Solver {
+                    time_s: t1,
+                    reason: "the state became non-finite".into(),
+                }));
+        }
+        Ok(x1)
+    }
+}
+
+fn solver_error(t: f64, e: impl std::fmt::Display) -> MrsfdError {
+    MrsfdError::Solver {
+        time_s: t,
+        reason: e.to_string(),
+    }
+}
+
+/// Attach the time to errors raised inside the right-hand side.
+pub fn with_time(e: MrsfdError, t: f64) -> MrsfdError {
+    match e {
+        MrsfdError::Contact {
+            y_d_m,
+            z_d_m,
+            radius_m,
+            clearance_m,
+            ..
+        } => MrsfdError::Contact {
+            time_s: t,
+            y_d_m,
+            z_d_m,
+            radius_m,
+            clearance_m,
+        },
+        MrsfdError::JournalVelocity {
+            iterations, residual, ..
+        } => MrsfdError::JournalVelocity {
+            time_s: t,
+            iterations,
+            residual,
+        },
+        other => other,
+    }
+}

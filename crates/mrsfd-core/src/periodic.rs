@@ -1,0 +1,116 @@
+//! The settled orbit at constant speed and current, by shooting (issue 2, item 6b).
+//!
+//! The unbalance forcing at constant ω has period P = 2π/ω, so the steady orbit
+//! is the fixed point of the one-period map x(t_s − P) ↦ x(t_s). Newton solves
+//! it with a finite-difference Jacobian of the map; a few warm-up periods from the
+//! static position bring the start inside Newton's basin.
+
+use crate::error::{MrsfdError, Result};
+use crate::integrate::{Segment, SolverStats, StepControl};
+use nalgebra::{SMatrix, SVector};
+
+/// Shooting settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shooting {
+    pub warm_up_periods: usize,
+    pub max_iterations: usize,
+}
+
+impl Default for Shooting {
+    fn default() -> Self {
+        Shooting {
+            warm_up_periods: 4,
+            max_iterations: 20,
+        }
+    }
+}
+
+/// State at `t_start` on the periodic orbit of `segment` (constant speed and current),
+/// and the number of Newton iterations used.
+pub fn settled_state(
+    segment: &Segment,
+    x_static: [f64; 6],
+    t_start: f64,
+    control: &StepControl,
+    shooting: &Shooting,
+    stats: &mut SolverStats,
+) -> Result<([f64; 6], usize)> {
+    let omega = segment.speed.at(t_start).speed;
+    let period = 2.0 * std::f64::consts::PI / omega;
+    let length = segment.dynamics.length_scale();
+    let scale = [length, length, length * omega, length * omega, length, length];
+    let mut h0 = period / 50.0;
+    let mut flow = |x: [f64; 6], t0: f64, t1: f64, stats: &mut SolverStats| -> Result<[f64; 6]> {
+        segment.integrate(control, t0, t1, x, &mut h0, stats, &mut |_| Ok(()))
+    };
+    let fail = |reason: String| MrsfdError::PeriodicOrbit {
+        speed_rad_s: omega,
+        reason,
+    };
+
+    let t_a = t_start - period;
+    let warm = shooting.warm_up_periods as f64 * period;
+    let mut x = flow(x_static, t_a - warm, t_a, stats)?;
+    let norm = |r: &[f64; 6]| {
+        r.iter()
+            .zip(scale.iter())
+            .map(|(a, s)| (a / s).abs())
+            .fold(0.0, f64::max)
+    };
+    // The map is only as smooth as the integration: ask no more than that.
+    let tolerance = (100.0 * control.rtol).max(1e-9);
+    let residual = |fx: &[f64; 6], x: &[f64; 6]| {
+        let mut r = [0.0; 6];
+        for i in 0..6 {
+            r[i] = fx[i] - x[i];
+        }
+        r
+    };
+    let mut fx = flow(x, t_a, t_start, stats)?;
+    let mut r = residual(&fx, &x);
+    for iteration in 1..=shooting.max_iterations {
+        if norm(&r) <= tolerance {
+            return Ok((fx, iteration - 1));
+        }
+        let mut jac = SMatrix::<f64, 6, 6>::zeros();
+        for j in 0..6 {
+            let delta = 1e-6 * scale[j];
+            let mut xp = x;
+            xp[j] += delta;
+            let fp = flow(xp, t_a, t_start, stats)?;
+            for i in 0..6 {
+                jac[(i, j)] = (fp[i] - fx[i]) / delta - if i == j { 1.0 } else { 0.0 };
+            }
+        }
+        let rhs = -SVector::<f64, 6>::from_column_slice(&r);
+        let step = jac
+            .lu()
+            .solve(&rhs)
+            .ok_or_else(|| fail("singular shooting Jacobian (orbit not isolated)".into()))?;
+        // Damped update: halve the Newton step until the residual decreases.
+        let mut lambda = 1.0;
+        loop {
+            let mut xn = x;
+            for i in 0..6 {
+                xn[i] += lambda * step[i];
+            }
+            let fxn = flow(xn, t_a, t_start, stats)?;
+            let rn = residual(&fxn, &xn);
+            if norm(&rn) < norm(&r) || lambda < 1.0 / 64.0 {
+                x = xn;
+                fx = fxn;
+                r = rn;
+                break;
+            }
+            lambda *= 0.5;
+        }
+    }
+    if norm(&r) <= tolerance {
+        return Ok((fx, shooting.max_iterations));
+    }
+    Err(fail(format!(
+        "residual {:.3e} (scaled) after {} Newton iterations",
+        norm(&r),
+        shooting.max_iterations
+    )))
+}

@@ -1,0 +1,387 @@
+//! One run: settled orbit (or rest), segments between schedule breakpoints,
+//! and the objective R = max √(y² + z²) over the window, located on the dense
+//! output between steps (SPEC §6).
+
+use crate::dynamics::{Counters, Rotordynamics};
+use crate::error::{finite, MrsfdError, Result};
+use crate::film::FilmQuadrature;
+use crate::integrate::{Segment, SolverStats, StepControl, StepView};
+use crate::model::{FilmModel, Model};
+use crate::periodic::{settled_state, Shooting};
+use crate::schedule::{piece_index, CurrentPiece, CurrentSchedule, SpeedPiece, SpeedSchedule};
+use std::cell::Cell;
+
+/// How the run begins.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Initial {
+    /// On the settled orbit at constant speed and current (shooting); the default.
+    Periodic,
+    /// At rest in the static position at t = start time, as the article does (from 0 s).
+    Rest,
+}
+
+impl Initial {
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "periodic" => Ok(Initial::Periodic),
+            "rest" => Ok(Initial::Rest),
+            other => Err(MrsfdError::invalid(
+                "options.initial",
+                other,
+                "\"periodic\" or \"rest\"",
+            )),
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulationOptions {
+    pub unbalance_phase_rad: f64,
+    pub t_end_s: f64,
+    pub initial: Initial,
+    /// None: the settled orbit is placed at the first schedule breakpoint (periodic),
+    /// or the run starts at 0 s (rest).
+    pub start_time_s: Option<f64>,
+    /// Objective window; None: the speed ramp interval, or the whole run.
+    pub window_s: Option<(f64, f64)>,
+    pub control: StepControl,
+    pub quadrature: FilmQuadrature,
+    pub shooting: Shooting,
+    pub record: bool,
+}
+
+impl Default for SimulationOptions {
+    fn default() -> Self {
+        SimulationOptions {
+            unbalance_phase_rad: 240f64.to_radians(),
+            t_end_s: 13.0,
+            initial: Initial::Periodic,
+            start_time_s: None,
+            window_s: None,
+            control: StepControl::default(),
+            quadrature: FilmQuadrature::default(),
+            shooting: Shooting::default(),
+            record: true,
+        }
+    }
+}
+
+/// A value and when it occurred.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extremum {
+    pub value: f64,
+    pub time: f64,
+}
+
+/// Time history at every accepted step.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct History {
+    pub t: Vec<f64>,
+    /// (y, z, ẏ, ż, y_D, z_D) per sample.
+    pub state: Vec<[f64; 6]>,
+    pub speed: Vec<f64>,
+    pub current: Vec<f64>,
+}
+
+/// Work done by one run (shooting included).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RunStats {
+    pub solver: SolverStats,
+    pub rhs_evaluations: u64,
+    pub film_force_evaluations: u64,
+    pub journal_newton_iterations: u64,
+    pub periodic_iterations: usize,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulation {
+    pub history: History,
+    pub window: (f64, f64),
+    pub start_time: f64,
+    pub initial_state: [f64; 6],
+    pub final_state: [f64; 6],
+    /// R: maximum radial disc displacement inside the window.
+    pub max_radial_window: Extremum,
+    /// Maximum radial disc displacement over the whole run.
+    pub max_radial_run: Extremum,
+    /// Minimum film thickness c − |r_D| over the run.
+    pub min_film_thickness: Extremum,
+    pub stats: RunStats,
+}
+
+impl SimulationOptions {
+    pub fn validate(&self) -> Result<()> {
+        finite("options.unbalance_phase_deg", self.unbalance_phase_rad)?;
+        finite("options.t_end_s", self.t_end_s)?;
+        if let Some(t) = self.start_time_s {
+            finite("options.start_time_s", t)?;
+        }
+        if let Some((a, b)) = self.window_s {
+            finite("options.window_s[0]", a)?;
+            finite("options.window_s[1]", b)?;
+            if b <= a {
+                return Err(MrsfdError::invalid(
+                    "options.window_s",
+                    format!("[{a}, {b}]"),
+                    "an interval [a, b] with b > a",
+                ));
+            }
+        }
+        self.control.validate()?;
+        self.quadrature.validate()
+    }
+}
+
+/// Tracks maxima of a radius |(p, q)| between steps from the sign of its rate.
+struct RadiusPeak {
+    best: Extremum,
+}
+
+impl RadiusPeak {
+    fn new() -> Self {
+        RadiusPeak {
+            best: Extremum {
+                value: f64::NEG_INFINITY,
+                time: f64::NAN,
+            },
+        }
+    }
+
+    fn offer(&mut self, value: f64, time: f64) {
+        if value > self.best.value {
+            self.best = Extremum { value, time };
+        }
+    }
+}
+
+/// Locate the zero of a rate that falls from + to − on [a, b] (Illinois), returning t.
+fn falling_zero(a: f64, b: f64, fa: f64, fb: f64, rate: impl Fn(f64) -> f64) -> f64 {
+    let (mut a, mut b, mut fa, mut fb) = (a, b, fa, fb);
+    let mut side = 0;
+    for _ in 0..60 {
+        let t = (a * fb - b * fa) / (fb - fa);
+        let ft = rate(t);
+        if (b - a) <= 1e-10 * (1.0 + t.abs()) || ft == 0.0 {
+            return t;
+        }
+        if ft > 0.0 {
+            a = t;
+            fa = ft;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        } else {
+            b = t;
+            fb = ft;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        }
+    }
+    0.5 * (a + b)
+}
+
+pub fn simulate(
+    model: &Model,
+    speed: &SpeedSchedule,
+    current: &CurrentSchedule,
+    options: &SimulationOptions,
+) -> Result<Simulation> {
+    model.validate()?;
+    speed.validate()?;
+    current.validate()?;
+    options.validate()?;
+    if model.damper.film_model == FilmModel::Bingham {
+        return Err(MrsfdError::invalid(
+            "damper.film_model",
+            "bingham",
+            "a model that can be integrated (\"biviscous\", \"newtonian\", \"none\", \"rigid\"): \
+             the Bingham film force is set-valued when the journal is at rest",
+        ));
+    }
+    let dynamics = Rotordynamics::new(model, options.quadrature)?;
+    let speed_pieces = speed.pieces();
+    let current_pieces = current.pieces();
+    let mut breakpoints: Vec<f64> = speed_pieces
+        .iter()
+        .map(|p| p.start)
+        .chain(current_pieces.iter().map(|p| p.start))
+        .filter(|t| t.is_finite())
+        .collect();
+    breakpoints.sort_by(f64::total_cmp);
+
+    let start = match (options.start_time_s, options.initial) {
+        (Some(t), _) => t,
+        (None, Initial::Rest) => 0.0,
+        (None, Initial::Periodic) => {
+            let mut t = breakpoints.first().copied().unwrap_or(0.0);
+            if let Some((a, _)) = options.window_s {
+                t = t.min(a);
+            }
+            t
+        }
+    };
+    if options.t_end_s <= start {
+        return Err(MrsfdError::invalid(
+            "options.t_end_s",
+            options.t_end_s,
+            &format!("greater than the start time {start} s"),
+        ));
+    }
+    let window = options
+        .window_s
+        .or_else(|| speed.ramp_interval())
+        .unwrap_or((start, options.t_end_s));
+    let window = (window.0.max(start), window.1.min(options.t_end_s));
+    if window.1 <= window.0 {
+        return Err(MrsfdError::invalid(
+            "options.window_s",
+            format!("[{}, {}]", window.0, window.1),
+            &format!("an interval overlapping the run [{start}, {}] s", options.t_end_s),
+        ));
+    }
+
+    let counters = Counters::default();
+    let guess = Cell::new([0.0, 0.0]);
+    let mut stats = RunStats::default();
+    let speed_piece = |t: f64| speed_pieces[piece_index(&speed_pieces, |p| p.start, t)];
+    let current_piece = |t: f64| current_pieces[piece_index(&current_pieces, |p| p.start, t)];
+    let segment = |speed: SpeedPiece, current: CurrentPiece| Segment {
+        dynamics: &dynamics,
+        speed,
+        current,
+        unbalance_phase: options.unbalance_phase_rad,
+        counters: &counters,
+        journal_guess: &guess,
+    };
+
+    let x0 = match options.initial {
+        Initial::Rest => dynamics.static_state(),
+        Initial::Periodic => {
+            // The pieces in force just before the start must be constant.
+            let (sp, cp) = (
+                speed_pieces[speed_pieces.iter().rposition(|p| p.start < start).unwrap_or(0)],
+                current_pieces[current_pieces.iter().rposition(|p| p.start < start).unwrap_or(0)],
+            );
+            if !sp.is_constant() || !cp.is_constant() {
+                return Err(MrsfdError::invalid(
+                    "options.start_time_s",
+                    start,
+                    "a time before which speed and current are constant (needed for initial = \"periodic\")",
+                ));
+            }
+            let (x, iterations) = settled_state(
+                &segment(sp, cp),
+                dynamics.static_state(),
+                start,
+                &options.control,
+                &options.shooting,
+                &mut stats.solver,
+            )?;
+            stats.periodic_iterations = iterations;
+            x
+        }
+    };
+
+    let mut times: Vec<f64> = vec![start, options.t_end_s, window.0, window.1];
+    times.extend(breakpoints.iter().copied());
+    times.retain(|&t| t >= start && t <= options.t_end_s);
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+
+    let clearance = model.damper.clearance_m;
+    let mut history = History::default();
+    let mut window_peak = RadiusPeak::new();
+    let mut run_peak = RadiusPeak::new();
+    let mut journal_peak = RadiusPeak::new();
+    let radius = |x: &[f64; 6]| x[0].hypot(x[1]);
+    let journal_radius = |x: &[f64; 6]| x[4].hypot(x[5]);
+    let disc_rate = |x: &[f64; 6]| x[0] * x[2] + x[1] * x[3];
+    let record = |h: &mut History, t: f64, x: [f64; 6]| {
+        h.t.push(t);
+        h.state.push(x);
+        h.speed.push(speed_piece(t).at(t).speed);
+        h.current.push(current_piece(t).at(t));
+    };
+
+    run_peak.offer(radius(&x0), start);
+    journal_peak.offer(journal_radius(&x0), start);
+    if window.0 <= start {
+        window_peak.offer(radius(&x0), start);
+    }
+    if options.record {
+        record(&mut history, start, x0);
+    }
+
+    let mut x = x0;
+    let mut h0 = 1e-5;
+    for pair in times.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        let mid = 0.5 * (a + b);
+        let seg = segment(speed_piece(mid), current_piece(mid));
+        let in_window = a >= window.0 && b <= window.1;
+        let mut x_prev = x;
+        let mut observe = |view: &StepView| -> Result<()> {
+            let xb = (view.state_at)(view.t);
+            let (ra, rb) = (disc_rate(&x_prev), disc_rate(&xb));
+            let mut candidates = [(radius(&xb), view.t), (f64::NEG_INFINITY, 0.0)];
+            if ra > 0.0 && rb < 0.0 {
+                let tm = falling_zero(view.t_prev, view.t, ra, rb, |t| disc_rate(&(view.state_at)(t)));
+                candidates[1] = (radius(&(view.state_at)(tm)), tm);
+            }
+            for (value, time) in candidates {
+                run_peak.offer(value, time);
+                if in_window {
+                    window_peak.offer(value, time);
+                }
+            }
+            // Journal: the rate of |r_D|² from the dense derivative.
+            let (da, db) = ((view.rate_at)(view.t_prev), (view.rate_at)(view.t));
+            let jr = |x: &[f64; 6], dx: &[f64; 6]| x[4] * dx[4] + x[5] * dx[5];
+            let (ja, jb) = (jr(&x_prev, &da), jr(&xb, &db));
+            journal_peak.offer(journal_radius(&xb), view.t);
+            if ja > 0.0 && jb < 0.0 {
+                let tm = falling_zero(view.t_prev, view.t, ja, jb, |t| {
+                    jr(&(view.state_at)(t), &(view.rate_at)(t))
+                });
+                journal_peak.offer(journal_radius(&(view.state_at)(tm)), tm);
+            }
+            if journal_radius(&xb) >= clearance {
+                return Err(MrsfdError::Contact {
+                    time_s: view.t,
+                    y_d_m: xb[4],
+                    z_d_m: xb[5],
+                    radius_m: journal_radius(&xb),
+                    clearance_m: clearance,
+                });
+            }
+            if options.record {
+                record(&mut history, view.t, xb);
+            }
+            x_prev = xb;
+            Ok(())
+        };
+        x = seg.integrate(&options.control, a, b, x, &mut h0, &mut stats.solver, &mut observe)?;
+    }
+
+    stats.rhs_evaluations = counters.rhs.get();
+    stats.film_force_evaluations = counters.film.get();
+    stats.journal_newton_iterations = counters.newton.get();
+    let jp = journal_peak.best;
+    Ok(Simulation {
+        history,
+        window,
+        start_time: start,
+        initial_state: x0,
+        final_state: x,
+        max_radial_window: window_peak.best,
+        max_radial_run: run_peak.best,
+        min_film_thickness: Extremum {
+            value: clearance - jp.value,
+            time: jp.time,
+        },
+        stats,
+    })
+}
