@@ -9,10 +9,10 @@ from typing import Any, Literal, TypeAlias, TypedDict
 import numpy as np
 import numpy.typing as npt
 
-_FilmModelName: TypeAlias = Literal[
-    "biviscous", "newtonian", "bingham", "none", "rigid"
-]
+_FilmModelName: TypeAlias = Literal["biviscous", "newtonian", "bingham", "none", "rigid"]
 _FloatArray: TypeAlias = npt.NDArray[np.float64]
+
+__version__: str
 
 class _RotorDict(TypedDict):
     disc_mass_kg: float
@@ -69,11 +69,14 @@ class _SimulationDict(TypedDict):
     time_of_min_film_s: float
     window_s: list[float]
     start_time_s: float
+    initial_state: _FloatArray
+    final_state: _FloatArray
     steps: int
     rejected_steps: int
     rhs_evaluations: int
     film_force_evaluations: int
     jacobian_evaluations: int
+    journal_newton_iterations: int
     periodic_iterations: int
     wall_time_s: float
 
@@ -86,6 +89,7 @@ def default_model() -> _ModelDict: ...
 def validate_model(model: dict[str, dict[str, Any]]) -> None: ...
 def validate_speed(speed: dict[str, Any]) -> None: ...
 def validate_current(current: dict[str, Any]) -> None: ...
+def validate_options(options: dict[str, Any] | None = None) -> None: ...
 def critical_speeds(model: dict[str, dict[str, Any]]) -> _CriticalSpeedsDict: ...
 def film_force(
     model: dict[str, dict[str, Any]],
@@ -99,5 +103,5 @@ def simulate(
     model: dict[str, dict[str, Any]],
     speed: dict[str, Any],
     current: dict[str, Any],
-    options: dict[str, Any],
+    options: dict[str, Any] | None = None,
 ) -> _SimulationDict: ...

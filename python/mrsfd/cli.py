@@ -50,9 +50,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _finite_float(text: str) -> float:
-    value = float(
-        text
-    )  # argparse turns the ValueError into "invalid finite number value"
+    value = float(text)  # argparse turns the ValueError into "invalid finite number value"
     if not math.isfinite(value):
         raise ValueError(text)
     return value
@@ -82,21 +80,15 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument(
         "--config", metavar="FILE", help="TOML configuration (see 'mrsfd config show')"
     )
-    sim.add_argument(
-        "--psi", type=_finite_float, metavar="DEG", help="unbalance phase (240)"
-    )
+    sim.add_argument("--psi", type=_finite_float, metavar="DEG", help="unbalance phase (240)")
     sim.add_argument(
         "--current",
         type=_finite_float,
         metavar="AMPS",
         help="the constant current, the start of a drop or the end of a rise (1.0)",
     )
-    sim.add_argument(
-        "--drop-start", type=_finite_float, metavar="S", help="T: linear drop to 0 A"
-    )
-    sim.add_argument(
-        "--drop-duration", type=_finite_float, metavar="S", help="dT of the drop"
-    )
+    sim.add_argument("--drop-start", type=_finite_float, metavar="S", help="T: linear drop to 0 A")
+    sim.add_argument("--drop-duration", type=_finite_float, metavar="S", help="dT of the drop")
     sim.add_argument(
         "--run-down",
         action="store_true",
@@ -105,12 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument(
         "--rise-start", type=_finite_float, metavar="S", help="T: linear rise from 0 A"
     )
-    sim.add_argument(
-        "--rise-duration", type=_finite_float, metavar="S", help="dT of the rise"
-    )
-    sim.add_argument(
-        "--t-end", type=_finite_float, metavar="S", help="end of the run (13)"
-    )
+    sim.add_argument("--rise-duration", type=_finite_float, metavar="S", help="dT of the rise")
+    sim.add_argument("--t-end", type=_finite_float, metavar="S", help="end of the run (13)")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.add_argument("--csv", metavar="FILE", help="write the time history as CSV")
     sim.add_argument(
@@ -130,12 +118,8 @@ def build_parser() -> argparse.ArgumentParser:
     crit.set_defaults(run=_critical_speeds)
 
     cfg = commands.add_parser("config", help="the configuration file")
-    cfg_commands = cfg.add_subparsers(
-        dest="config_command", required=True, metavar="ACTION"
-    )
-    show = cfg_commands.add_parser(
-        "show", help="print the default (the article's) TOML"
-    )
+    cfg_commands = cfg.add_subparsers(dest="config_command", required=True, metavar="ACTION")
+    show = cfg_commands.add_parser("show", help="print the default (the article's) TOML")
     show.set_defaults(run=_config_show)
     return parser
 
@@ -148,9 +132,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stdout.flush()
         return 0
     except SystemExit as exc:  # --help and --version
-        return (
-            int(exc.code or 0) if isinstance(exc.code, int) or exc.code is None else 1
-        )
+        return int(exc.code or 0) if isinstance(exc.code, int) or exc.code is None else 1
     except (UsageError, InvalidInputError) as exc:  # includes ConfigError
         return _fail(exc, EXIT_USAGE)
     except MrsfdError as exc:  # contact, solver

@@ -18,6 +18,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
@@ -58,9 +59,7 @@ class Config:
 
     model: Model = dataclasses.field(default_factory=Model)
     speed: SpeedSchedule = dataclasses.field(default_factory=CosineRamp.article_run_up)
-    current: CurrentSchedule = dataclasses.field(
-        default_factory=lambda: ConstantCurrent(1.0)
-    )
+    current: CurrentSchedule = dataclasses.field(default_factory=lambda: ConstantCurrent(1.0))
     options: SimulationOptions = dataclasses.field(default_factory=SimulationOptions)
 
     @classmethod
@@ -74,11 +73,7 @@ class Config:
 
     def simulate(self, **overrides: Any) -> SimulationResult:
         """Run this configuration; keyword arguments override options (``t_end_s=11.5``, ...)."""
-        options = (
-            dataclasses.replace(self.options, **overrides)
-            if overrides
-            else self.options
-        )
+        options = dataclasses.replace(self.options, **overrides) if overrides else self.options
         return run(self.model, self.speed, self.current, options)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
@@ -97,9 +92,7 @@ class Config:
             if lines:
                 lines.append("")
             lines.append(f"[{section}]")
-            lines.extend(
-                f"{key} = {_toml_value(value)}" for key, value in table.items()
-            )
+            lines.extend(f"{key} = {_toml_value(value)}" for key, value in table.items())
         return "\n".join(lines) + "\n"
 
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -117,9 +110,7 @@ def load_config(path: str | os.PathLike[str]) -> Config:
     try:
         text = Path(path).read_bytes().decode("utf-8")
     except OSError as exc:
-        raise ConfigError(
-            f"cannot read configuration {os.fspath(path)}: {exc.strerror}"
-        ) from None
+        raise ConfigError(f"cannot read configuration {os.fspath(path)}: {exc.strerror}") from None
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{os.fspath(path)}: not UTF-8 text ({exc.reason})") from None
     return loads_config(text, source=os.fspath(path))
@@ -135,9 +126,7 @@ def loads_config(text: str, *, source: str = "<string>") -> Config:
         return _from_document(document, source)
     except ConfigError:
         raise
-    except (
-        InvalidInputError
-    ) as exc:  # the core's (or a schedule's) message names section.key
+    except InvalidInputError as exc:  # the core's (or a schedule's) message names section.key
         raise ConfigError(f"{source}: {exc}") from None
 
 
@@ -149,9 +138,7 @@ def _from_document(document: Mapping[str, Any], source: str) -> Config:
                 f"{source}: unknown {what} (allowed sections: {', '.join(_SECTIONS)})"
             )
         if not isinstance(table, dict):
-            raise ConfigError(
-                f"{source}: {name} must be a section [{name}], not a value"
-            )
+            raise ConfigError(f"{source}: {name} must be a section [{name}], not a value")
 
     model_data: dict[str, dict[str, Any]] = {}
     for section in _MODEL_SECTIONS:
@@ -163,9 +150,7 @@ def _from_document(document: Mapping[str, Any], source: str) -> Config:
 
     config = Config(model=model)
     if "speed" in document:
-        config = config.replace(
-            speed=speed_from_dict(_check_schedule(source, "speed", document))
-        )
+        config = config.replace(speed=speed_from_dict(_check_schedule(source, "speed", document)))
     if "current" in document:
         current = current_from_dict(_check_schedule(source, "current", document))
         config = config.replace(current=current)
@@ -174,17 +159,27 @@ def _from_document(document: Mapping[str, Any], source: str) -> Config:
             key: check_option(key, value, f"simulation.{key}")
             for key, value in document["simulation"].items()
         }
-        config = config.replace(options=SimulationOptions(**options))
+        try:
+            config = config.replace(options=SimulationOptions(**options))
+        except InvalidInputError as exc:
+            raise ConfigError(f"{source}: {_in_simulation_section(str(exc))}") from None
     return config
+
+
+def _in_simulation_section(message: str) -> str:
+    """The core names an option options.x, film_quadrature.x or x; the file has simulation.x."""
+    match = re.match(r"invalid ([\w.\[\]]+): (.*)", message)
+    if not match:
+        return message
+    field = match.group(1).split(".")[-1]
+    return f"invalid simulation.{field}: {match.group(2)}"
 
 
 def _check_model_key(source: str, section: str, key: str, value: Any) -> None:
     """Unknown key or wrong type in a model section; the value's range is the core's to check."""
     article = _ARTICLE[section]
     if key not in article:
-        raise ConfigError(
-            f"{source}: unknown key {section}.{key} (allowed: {', '.join(article)})"
-        )
+        raise ConfigError(f"{source}: unknown key {section}.{key} (allowed: {', '.join(article)})")
     if isinstance(article[key], str):
         if not isinstance(value, str):
             raise ConfigError(
@@ -211,9 +206,7 @@ def _allowed_range(section: str, key: str) -> str:
     return "a number"
 
 
-def _check_schedule(
-    source: str, section: str, document: Mapping[str, Any]
-) -> dict[str, Any]:
+def _check_schedule(source: str, section: str, document: Mapping[str, Any]) -> dict[str, Any]:
     """Types of a [speed] or [current] table: kind a string, numbers, arrays of numbers."""
     table = dict(document[section])
     for key, value in table.items():

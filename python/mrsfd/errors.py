@@ -74,8 +74,7 @@ def _as_floats(field: str, values: object) -> tuple[float, ...]:
     except (TypeError, ValueError) as exc:
         raise _invalid(field, values, "a one-dimensional array of numbers") from exc
     if array.ndim != 1 or not (
-        np.issubdtype(array.dtype, np.floating)
-        or np.issubdtype(array.dtype, np.integer)
+        np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)
     ):
         if array.ndim == 1 and array.size == 0:
             return ()

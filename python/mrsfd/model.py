@@ -58,9 +58,7 @@ class FilmModel(enum.Enum):
     RIGID = "rigid"
 
     @classmethod
-    def parse(
-        cls, value: FilmModel | str, field: str = "damper.film_model"
-    ) -> FilmModel:
+    def parse(cls, value: FilmModel | str, field: str = "damper.film_model") -> FilmModel:
         """A FilmModel from itself or its name as written in the TOML (``"biviscous"``, ...)."""
         if isinstance(value, cls):
             return value
@@ -125,9 +123,7 @@ class Rotor(_Section):
     #: k, the shaft bending stiffness.
     shaft_stiffness_n_per_m: float = _ARTICLE["rotor"]["shaft_stiffness_n_per_m"]
     #: k_D, the stiffness of each of the two cage springs.
-    cage_spring_stiffness_n_per_m: float = _ARTICLE["rotor"][
-        "cage_spring_stiffness_n_per_m"
-    ]
+    cage_spring_stiffness_n_per_m: float = _ARTICLE["rotor"]["cage_spring_stiffness_n_per_m"]
     #: b_P, the external (environment) damping of the disc.
     external_damping_n_s_per_m: float = _ARTICLE["rotor"]["external_damping_n_s_per_m"]
     #: η_M, the shaft material damping as a time constant (b_M = η_M k).
@@ -165,9 +161,7 @@ class MrFluid(_Section):
     #: η_C, the viscosity in the core (must exceed η).
     core_viscosity_pa_s: float = _ARTICLE["fluid"]["core_viscosity_pa_s"]
     #: k_y in τ_y = k_y B^(n_y), B in tesla.
-    yield_stress_coefficient_pa: float = _ARTICLE["fluid"][
-        "yield_stress_coefficient_pa"
-    ]
+    yield_stress_coefficient_pa: float = _ARTICLE["fluid"]["yield_stress_coefficient_pa"]
     #: n_y.
     yield_stress_exponent: float = _ARTICLE["fluid"]["yield_stress_exponent"]
     #: μ_MR.
@@ -209,23 +203,16 @@ class Model:
         return cls.from_dict(_core.default_model())
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
-        """The nested dict the core takes (and the TOML sections ``[rotor]``, ``[damper]``, ``[fluid]``)."""
+        """The nested dict the core takes (the TOML sections [rotor], [damper], [fluid])."""
         return {name: getattr(self, name).to_dict() for name in _SECTIONS}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Mapping[str, Any]]) -> Model:
-        """The model from a nested dict; missing keys take the article's value, unknown keys fail."""
+        """The model from a nested dict; missing keys take the article's value, unknown fail."""
         for key in data:
             if key not in _SECTIONS:
-                raise InvalidInputError(
-                    f"unknown section {key} (allowed: {', '.join(_SECTIONS)})"
-                )
-        return cls(
-            **{
-                name: kind.from_dict(data.get(name, {}))
-                for name, kind in _SECTIONS.items()
-            }
-        )
+                raise InvalidInputError(f"unknown section {key} (allowed: {', '.join(_SECTIONS)})")
+        return cls(**{name: kind.from_dict(data.get(name, {})) for name, kind in _SECTIONS.items()})
 
     def replace(self, **changes: Any) -> Model:
         """A copy with some parts changed, validated again.
@@ -234,9 +221,7 @@ class Model:
         (``disc_mass_kg=300.0``, ``film_model=FilmModel.NEWTONIAN``): the field names are unique
         across the three sections.
         """
-        sections = {
-            name: changes.pop(name) for name in list(changes) if name in _SECTIONS
-        }
+        sections = {name: changes.pop(name) for name in list(changes) if name in _SECTIONS}
         per_section: dict[str, dict[str, Any]] = {name: {} for name in _SECTIONS}
         for key, value in changes.items():
             for name, kind in _SECTIONS.items():
@@ -265,7 +250,7 @@ class Model:
 
 @dataclass(frozen=True, eq=False)
 class FilmForce:
-    """The force of one damper on the journal and its Jacobian with respect to the journal velocity."""
+    """The force of one damper on the journal, and its Jacobian in the journal velocity."""
 
     #: (F_y, F_z) in N.
     force_n: tuple[float, float]

@@ -24,9 +24,7 @@ _UM = 1e6
 
 def _require_history(result: SimulationResult) -> None:
     if not result.recorded:
-        raise ValueError(
-            "this result has no time history: run simulate(..., record=True) to plot"
-        )
+        raise ValueError("this result has no time history: run simulate(..., record=True) to plot")
 
 
 def _new_axes() -> Axes:

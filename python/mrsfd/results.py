@@ -50,8 +50,11 @@ _COUNTS = (
     "rhs_evaluations",
     "film_force_evaluations",
     "jacobian_evaluations",
+    "journal_newton_iterations",
     "periodic_iterations",
 )
+# The state vectors (y, z, ẏ, ż, y_D, z_D) at the start and at the end of the run.
+_STATES = ("initial_state", "final_state")
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,6 +96,10 @@ class SimulationResult:
     window_s: tuple[float, float]
     #: When the run started (the settled orbit is placed here with ``initial="periodic"``).
     start_time_s: float
+    #: The state (y, z, ẏ, ż, y_D, z_D) in m and m/s at the start and at the end of the run
+    #: (the start of the settled orbit with ``initial="periodic"``).
+    initial_state: np.ndarray
+    final_state: np.ndarray
 
     #: Solver statistics.
     steps: int
@@ -100,6 +107,8 @@ class SimulationResult:
     rhs_evaluations: int
     film_force_evaluations: int
     jacobian_evaluations: int
+    #: Newton iterations of the implicit journal-velocity equation (SPEC §3).
+    journal_newton_iterations: int
     periodic_iterations: int
     wall_time_s: float
 
@@ -121,7 +130,7 @@ class SimulationResult:
     ) -> SimulationResult:
         """Wrap the dict returned by ``_core.simulate``; a NaN anywhere is a core bug and fails."""
         values: dict[str, Any] = {}
-        for name in _ARRAYS:
+        for name in (*_ARRAYS, *_STATES):
             array = np.array(raw[name], dtype=float)  # a copy we own
             array.setflags(write=False)
             values[name] = array
@@ -131,7 +140,7 @@ class SimulationResult:
             values[name] = int(raw[name])
         a, b = raw["window_s"]
         values["window_s"] = (float(a), float(b))
-        bad = [n for n in _ARRAYS if np.isnan(values[n]).any()]
+        bad = [n for n in (*_ARRAYS, *_STATES) if np.isnan(values[n]).any()]
         bad += [n for n in (*_FLOATS, "window_s") if np.isnan(values[n]).any()]
         if bad:
             raise SolverError(
@@ -158,17 +167,15 @@ class SimulationResult:
         return self.t_s.size > 0
 
     def to_dataframe(self) -> pandas.DataFrame:
-        """The time histories as a pandas DataFrame, one column per array (SI units in the names)."""
+        """The time histories as a pandas DataFrame, a column per array (SI units in the names)."""
         try:
             import pandas as pd
         except ImportError as exc:  # pragma: no cover - depends on the environment
-            raise ImportError(
-                "to_dataframe() needs pandas: pip install pandas"
-            ) from exc
+            raise ImportError("to_dataframe() needs pandas: pip install pandas") from exc
         return pd.DataFrame({name: getattr(self, name) for name in _ARRAYS})
 
     def summary(self) -> dict[str, Any]:
-        """The scalars as a JSON-ready dict, displacements in μm (what ``mrsfd simulate --json`` prints)."""
+        """The scalars as a JSON-ready dict, lengths in μm (what `mrsfd simulate --json` prints)."""
         um = 1e6
         return {
             "max_radial_displacement_um": self.max_radial_displacement_m * um,
@@ -189,6 +196,7 @@ class SimulationResult:
             "rhs_evaluations": self.rhs_evaluations,
             "film_force_evaluations": self.film_force_evaluations,
             "jacobian_evaluations": self.jacobian_evaluations,
+            "journal_newton_iterations": self.journal_newton_iterations,
             "periodic_iterations": self.periodic_iterations,
             "wall_time_s": self.wall_time_s,
         }

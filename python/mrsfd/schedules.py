@@ -46,9 +46,7 @@ class _Schedule:
     """Shared behaviour: coerce the fields to floats, let the core validate, convert to a dict."""
 
     kind: ClassVar[str]
-    _prefix: ClassVar[
-        str
-    ]  # "speed" or "current", the section of the TOML and of error messages
+    _prefix: ClassVar[str]  # "speed" or "current", the section of the TOML and of error messages
     _tables: ClassVar[tuple[str, ...]] = ()  # the fields that are arrays
 
     def __post_init__(self) -> None:
@@ -88,7 +86,7 @@ class SpeedSchedule(_Schedule):
 
 
 class CurrentSchedule(_Schedule):
-    """The coil current I(t) in A. Subclasses: ConstantCurrent, LinearCurrentRamp, TabulatedCurrent."""
+    """The coil current I(t) in A: ConstantCurrent, LinearCurrentRamp, TabulatedCurrent."""
 
     _prefix = "current"
 
@@ -138,9 +136,7 @@ class CosineRamp(SpeedSchedule):
 
     def mirrored(self) -> CosineRamp:
         """The same curve run the other way (a run-up becomes a run-down and back)."""
-        return dataclasses.replace(
-            self, from_rad_s=self.to_rad_s, to_rad_s=self.from_rad_s
-        )
+        return dataclasses.replace(self, from_rad_s=self.to_rad_s, to_rad_s=self.from_rad_s)
 
     @property
     def is_run_down(self) -> bool:
@@ -184,16 +180,12 @@ class LinearCurrentRamp(CurrentSchedule):
     duration_s: float
 
     @classmethod
-    def drop(
-        cls, start_s: float, duration_s: float, from_a: float = 1.0
-    ) -> LinearCurrentRamp:
-        """The article's control for a run-up: from ``from_a`` down to 0 A, starting at T over ΔT."""
+    def drop(cls, start_s: float, duration_s: float, from_a: float = 1.0) -> LinearCurrentRamp:
+        """The article's control of a run-up: from ``from_a`` down to 0 A, from T over ΔT."""
         return cls(from_a=from_a, to_a=0.0, start_s=start_s, duration_s=duration_s)
 
     @classmethod
-    def rise(
-        cls, start_s: float, duration_s: float, to_a: float = 1.0
-    ) -> LinearCurrentRamp:
+    def rise(cls, start_s: float, duration_s: float, to_a: float = 1.0) -> LinearCurrentRamp:
         """The mirror control for a run-down: from 0 A up to ``to_a``, starting at T over ΔT."""
         return cls(from_a=0.0, to_a=to_a, start_s=start_s, duration_s=duration_s)
 
@@ -226,9 +218,7 @@ def current_from_dict(data: Mapping[str, Any]) -> CurrentSchedule:
     return _from_dict("current", _CURRENTS, data)  # type: ignore[return-value]
 
 
-def _from_dict(
-    prefix: str, kinds: Mapping[str, type[_Schedule]], data: Mapping[str, Any]
-) -> Any:
+def _from_dict(prefix: str, kinds: Mapping[str, type[_Schedule]], data: Mapping[str, Any]) -> Any:
     allowed_kinds = "one of " + ", ".join(f'"{k}"' for k in kinds)
     if "kind" not in data:
         raise InvalidInputError(f"missing {prefix}.kind (allowed: {allowed_kinds})")

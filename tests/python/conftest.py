@@ -1,4 +1,4 @@
-"""Shared fixtures of the Python tests. They run against the compiled core (``pip install -e .``)."""
+"""Shared fixtures of the Python tests, which run against the compiled core (pip install -e .)."""
 
 from __future__ import annotations
 

@@ -31,12 +31,8 @@ JSON_KEYS = {
 def run(*args: str, script: bool = False) -> subprocess.CompletedProcess[str]:
     """The command in a fresh process: ``python -m mrsfd`` or the installed ``mrsfd`` script."""
     if script:
-        exe = shutil.which(
-            "mrsfd", path=str(Path(sys.executable).parent)
-        ) or shutil.which("mrsfd")
-        assert exe, (
-            "the mrsfd console script is not installed ([project.scripts] in pyproject)"
-        )
+        exe = shutil.which("mrsfd", path=str(Path(sys.executable).parent)) or shutil.which("mrsfd")
+        assert exe, "the mrsfd console script is not installed ([project.scripts] in pyproject)"
         command = [exe, *args]
     else:
         command = [sys.executable, "-m", "mrsfd", *args]
@@ -74,9 +70,7 @@ def test_simulate_json_keys_in_a_subprocess():
 
 def test_the_console_script():
     names = {ep.name for ep in metadata.entry_points(group="console_scripts")}
-    assert "mrsfd" in names, (
-        "pyproject must declare [project.scripts] mrsfd = 'mrsfd.cli:main'"
-    )
+    assert "mrsfd" in names, "pyproject must declare [project.scripts] mrsfd = 'mrsfd.cli:main'"
     proc = run("critical-speeds", "--json", script=True)
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
@@ -165,10 +159,7 @@ def test_run_down_with_and_without_rise(capsys):
 
 def test_csv_and_plot_files(tmp_path, capsys):
     csv, png = tmp_path / "run.csv", tmp_path / "run.png"
-    assert (
-        main(["simulate", "--t-end", "10.5", "--csv", str(csv), "--plot", str(png)])
-        == 0
-    )
+    assert main(["simulate", "--t-end", "10.5", "--csv", str(csv), "--plot", str(png)]) == 0
     header = csv.read_text().splitlines()[0].split(",")
     assert header[0] == "t_s" and "radial_m" in header and "omega_rad_s" in header
     assert len(csv.read_text().splitlines()) > 10
@@ -256,9 +247,7 @@ def test_bad_config_in_a_subprocess(tmp_path):
 def test_run_down_needs_a_cosine_ramp(tmp_path):
     path = tmp_path / "table.toml"
     path.write_text('[speed]\nkind = "constant"\nspeed_rad_s = 150.0\n')
-    line = assert_one_line_error(
-        run("simulate", "--config", str(path), "--run-down"), 2
-    )
+    line = assert_one_line_error(run("simulate", "--config", str(path), "--run-down"), 2)
     assert "--run-down" in line
 
 

@@ -33,9 +33,7 @@ def test_article_toml_is_commented_with_symbols_and_spec_references():
 
 def test_round_trip_of_a_custom_configuration(tmp_path):
     config = Config(
-        model=mrsfd.Model().replace(
-            disc_mass_kg=321.5, film_model=mrsfd.FilmModel.NEWTONIAN
-        ),
+        model=mrsfd.Model().replace(disc_mass_kg=321.5, film_model=mrsfd.FilmModel.NEWTONIAN),
         speed=mrsfd.TabulatedSpeed([0.0, 1.0, 2.0], [150.0, 200.0, 250.0]),
         current=mrsfd.LinearCurrentRamp.drop(10.5, 0.6),
         options=mrsfd.SimulationOptions(
@@ -58,9 +56,7 @@ def test_round_trip_of_a_custom_configuration(tmp_path):
 
 def test_missing_keys_and_sections_take_the_article_values():
     config = loads_config("[rotor]\ndisc_mass_kg = 300\n")
-    assert config == Config.article().replace(
-        model=mrsfd.Model().replace(disc_mass_kg=300.0)
-    )
+    assert config == Config.article().replace(model=mrsfd.Model().replace(disc_mass_kg=300.0))
     assert loads_config("") == Config.article()
 
 
@@ -104,18 +100,14 @@ def test_wrong_type_names_the_field_and_the_range():
 
 def test_schedule_errors():
     assert "speed.kind" in _error('[speed]\nkind = "sine"\n')
-    message = _error(
-        '[speed]\nkind = "table"\ntime_s = [0.0, 2.0, 1.0]\nspeed_rad_s = [1, 2, 3]\n'
-    )
+    message = _error('[speed]\nkind = "table"\ntime_s = [0.0, 2.0, 1.0]\nspeed_rad_s = [1, 2, 3]\n')
     assert "speed.time_s[2]" in message
     assert "current.duration_s" in _error(
         '[current]\nkind = "linear_ramp"\nfrom_a = 1.0\nto_a = 0.0\nstart_s = 10.5\n'
         "duration_s = -1.0\n"
     )
     assert "current.current" in _error('[current]\nkind = "constant"\ncurrent = 1.0\n')
-    assert "current.current_a" in _error(
-        '[current]\nkind = "constant"\ncurrent_a = "1 A"\n'
-    )
+    assert "current.current_a" in _error('[current]\nkind = "constant"\ncurrent_a = "1 A"\n')
     assert "speed.time_s[1]" in _error(
         '[speed]\nkind = "table"\ntime_s = [0.0, "x"]\nspeed_rad_s = [1, 2]\n'
     )
@@ -146,7 +138,5 @@ def test_config_error_is_a_value_error_and_an_mrsfd_error():
 
 def test_config_simulate_applies_overrides(short_options, short_result):
     result = Config.article().simulate(**short_options)
-    assert result.max_radial_displacement_m == pytest.approx(
-        short_result.max_radial_displacement_m
-    )
+    assert result.max_radial_displacement_m == pytest.approx(short_result.max_radial_displacement_m)
     assert result.options.t_end_s == short_options["t_end_s"]

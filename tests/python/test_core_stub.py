@@ -54,11 +54,7 @@ def test_exceptions_have_the_stubbed_hierarchy():
 
 @pytest.mark.parametrize(
     "name",
-    sorted(
-        n
-        for n, node in _stub_definitions().items()
-        if isinstance(node, ast.FunctionDef)
-    ),
+    sorted(n for n, node in _stub_definitions().items() if isinstance(node, ast.FunctionDef)),
 )
 def test_function_parameters_match(name):
     node = _stub_definitions()[name]
@@ -71,9 +67,7 @@ def test_function_parameters_match(name):
     assert list(signature.parameters) == stub_params
     stub_defaults = [ast.literal_eval(d) for d in node.args.defaults]
     core_defaults = [
-        p.default
-        for p in signature.parameters.values()
-        if p.default is not inspect.Parameter.empty
+        p.default for p in signature.parameters.values() if p.default is not inspect.Parameter.empty
     ]
     assert core_defaults == stub_defaults
 

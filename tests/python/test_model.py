@@ -111,9 +111,7 @@ def test_dict_round_trip_and_partial_dicts():
 )
 def test_invalid_values_name_the_field_and_the_allowed_range(section, field, value):
     name = f"{section._section}.{field}"
-    with pytest.raises(
-        mrsfd.InvalidInputError, match=rf"invalid {name}: .*\(allowed: .+\)"
-    ):
+    with pytest.raises(mrsfd.InvalidInputError, match=rf"invalid {name}: .*\(allowed: .+\)"):
         section(**{field: value})
     # The same through the model and through a dict.
     with pytest.raises(mrsfd.InvalidInputError, match=name):
@@ -124,9 +122,7 @@ def test_core_viscosity_must_exceed_viscosity():
     with pytest.raises(mrsfd.InvalidInputError) as info:
         MrFluid(viscosity_pa_s=5.0, core_viscosity_pa_s=5.0)
     assert "fluid.core_viscosity_pa_s" in str(info.value)
-    assert "fluid.viscosity_pa_s" in str(
-        info.value
-    )  # the allowed range says relative to what
+    assert "fluid.viscosity_pa_s" in str(info.value)  # the allowed range says relative to what
     MrFluid(viscosity_pa_s=5.0, core_viscosity_pa_s=5.5)  # just above is fine
 
 
@@ -186,7 +182,5 @@ def test_any_positive_mass_is_valid_and_round_trips(mass):
 
 @given(st.one_of(st.floats(max_value=0.0), st.just(math.nan), st.just(math.inf)))
 def test_any_non_positive_or_non_finite_stiffness_is_refused(value):
-    with pytest.raises(
-        mrsfd.InvalidInputError, match=r"rotor\.shaft_stiffness_n_per_m"
-    ):
+    with pytest.raises(mrsfd.InvalidInputError, match=r"rotor\.shaft_stiffness_n_per_m"):
         Rotor(shaft_stiffness_n_per_m=value)

@@ -50,9 +50,7 @@ def test_drop_and_rise():
     )
     rise = LinearCurrentRamp.rise(10.5, 0.6, to_a=0.8)
     assert (rise.from_a, rise.to_a) == (0.0, 0.8)
-    assert (
-        LinearCurrentRamp.drop(10.67, 0.0).duration_s == 0.0
-    )  # a sudden switch is allowed
+    assert LinearCurrentRamp.drop(10.67, 0.0).duration_s == 0.0  # a sudden switch is allowed
 
 
 @pytest.mark.parametrize(
@@ -68,11 +66,7 @@ def test_drop_and_rise():
 )
 def test_dict_round_trip_pickle_equality_hash(schedule):
     d = schedule.to_dict()
-    back = (
-        speed_from_dict(d)
-        if isinstance(schedule, mrsfd.SpeedSchedule)
-        else current_from_dict(d)
-    )
+    back = speed_from_dict(d) if isinstance(schedule, mrsfd.SpeedSchedule) else current_from_dict(d)
     assert back == schedule and hash(back) == hash(schedule)
     assert pickle.loads(pickle.dumps(schedule)) == schedule
     assert d["kind"] in ("constant", "cosine_ramp", "table", "linear_ramp")
@@ -131,9 +125,7 @@ def test_invalid_schedules_name_the_field(make, field):
         make()
 
 
-@pytest.mark.parametrize(
-    "bad", ["0,1,2", [[0.0, 1.0], [2.0, 3.0]], ["a", "b"], None, 3.0]
-)
+@pytest.mark.parametrize("bad", ["0,1,2", [[0.0, 1.0], [2.0, 3.0]], ["a", "b"], None, 3.0])
 def test_tables_must_be_one_dimensional_numbers(bad):
     with pytest.raises(mrsfd.InvalidInputError, match=r"speed\.time_s"):
         TabulatedSpeed(bad, [1.0, 2.0])
@@ -154,9 +146,7 @@ def test_from_dict_errors():
     with pytest.raises(mrsfd.InvalidInputError, match=r"unknown key current\.current"):
         current_from_dict({"kind": "constant", "current": 1.0})
     with pytest.raises(mrsfd.InvalidInputError, match=r"missing current\.to_a"):
-        current_from_dict(
-            {"kind": "linear_ramp", "from_a": 1.0, "start_s": 1, "duration_s": 1}
-        )
+        current_from_dict({"kind": "linear_ramp", "from_a": 1.0, "start_s": 1, "duration_s": 1})
 
 
 def test_replace_validates_again():

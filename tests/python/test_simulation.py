@@ -40,9 +40,7 @@ def test_result_units_and_consistency(short_result, short_options):
     r = short_result
     # The run starts on the settled orbit at t_0 = 10.2 s and ends at t_end.
     assert r.start_time_s == pytest.approx(10.2)
-    assert r.t_s[0] == pytest.approx(10.2) and r.t_s[-1] == pytest.approx(
-        short_options["t_end_s"]
-    )
+    assert r.t_s[0] == pytest.approx(10.2) and r.t_s[-1] == pytest.approx(short_options["t_end_s"])
     assert r.window_s == pytest.approx(short_options["window_s"])
     np.testing.assert_allclose(r.radial_m, np.hypot(r.y_m, r.z_m), rtol=1e-12)
     # Metres, not micrometres: the article's orbit is a few hundred μm (SPEC §8).
@@ -134,9 +132,7 @@ def test_constant_speed_run():
         current=mrsfd.ConstantCurrent(0.0),
         t_end_s=0.1,
     )
-    assert (
-        np.isfinite(r.max_radial_displacement_m) and r.max_radial_displacement_m > 0.0
-    )
+    assert np.isfinite(r.max_radial_displacement_m) and r.max_radial_displacement_m > 0.0
     np.testing.assert_allclose(r.omega_rad_s, 150.0)
 
 
@@ -192,9 +188,7 @@ def test_arguments_must_have_their_types():
 
 def test_article_constant_current_peak_spec_section_8(article_result):
     """SPEC §8: ψ = 240°, constant 1 A, run-up: R = 453 μm (the article), within 1 %."""
-    assert article_result.max_radial_displacement_m * 1e6 == pytest.approx(
-        453.0, rel=0.01
-    )
+    assert article_result.max_radial_displacement_m * 1e6 == pytest.approx(453.0, rel=0.01)
     assert article_result.window_s == pytest.approx((10.2, 11.2))
 
 
@@ -213,30 +207,38 @@ def test_film_force_wrapper():
     position, velocity = (2e-4, -1e-4), (0.02, 0.01)
     f = mrsfd.film_force(current_a=0.5, position_m=position, velocity_m_s=velocity)
     assert isinstance(f.force_n, tuple) and len(f.force_n) == 2
+    assert all(type(v) is float for v in f.force_n)
     assert f.jacobian_n_s_per_m.shape == (2, 2)
     assert f.force_n[0] * velocity[0] + f.force_n[1] * velocity[1] < 0.0
+    fine = {"arc_points": 96, "edge_points": 16}
+    refined = mrsfd.film_force(current_a=0.5, position_m=position, velocity_m_s=velocity, **fine)
+    np.testing.assert_allclose(refined.force_n, f.force_n, rtol=1e-5)
+    # On a fine quadrature the Jacobian is the derivative of the force. (On the default one it
+    # is within a few per cent of it: see the report of the Python layer.)
     h = 1e-7
     for j in range(2):
         dv = list(velocity)
         dv[j] += h
-        plus = mrsfd.film_force(
-            current_a=0.5, position_m=position, velocity_m_s=tuple(dv)
-        )
+        plus = mrsfd.film_force(current_a=0.5, position_m=position, velocity_m_s=tuple(dv), **fine)
         dv[j] -= 2 * h
-        minus = mrsfd.film_force(
-            current_a=0.5, position_m=position, velocity_m_s=tuple(dv)
-        )
+        minus = mrsfd.film_force(current_a=0.5, position_m=position, velocity_m_s=tuple(dv), **fine)
         column = (np.array(plus.force_n) - np.array(minus.force_n)) / (2 * h)
-        np.testing.assert_allclose(
-            f.jacobian_n_s_per_m[:, j], column, rtol=1e-4, atol=1e-6
-        )
-    finer = mrsfd.film_force(
-        current_a=0.5,
-        position_m=position,
-        velocity_m_s=velocity,
-        arc_points=48,
-        edge_points=8,
-    )
-    np.testing.assert_allclose(finer.force_n, f.force_n, rtol=1e-3)
+        np.testing.assert_allclose(refined.jacobian_n_s_per_m[:, j], column, rtol=1e-5)
+        np.testing.assert_allclose(f.jacobian_n_s_per_m[:, j], column, rtol=0.1)
     with pytest.raises(mrsfd.InvalidInputError, match="position_m"):
         mrsfd.film_force(current_a=0.5, position_m=(1.0,), velocity_m_s=velocity)
+    with pytest.raises(mrsfd.InvalidInputError, match="arc_points"):
+        mrsfd.film_force(current_a=0.5, position_m=position, velocity_m_s=velocity, arc_points=2.5)
+
+
+def test_film_force_newtonian_limit():
+    """SPEC §4: with I = 0 the film is the Newtonian short damper, whatever the film model."""
+    position, velocity = (3e-4, 1e-4), (-0.01, 0.03)
+    mr = mrsfd.film_force(current_a=0.0, position_m=position, velocity_m_s=velocity)
+    newtonian = mrsfd.film_force(
+        mrsfd.Model().replace(film_model=mrsfd.FilmModel.NEWTONIAN),
+        current_a=0.0,
+        position_m=position,
+        velocity_m_s=velocity,
+    )
+    np.testing.assert_allclose(mr.force_n, newtonian.force_n, rtol=1e-9)

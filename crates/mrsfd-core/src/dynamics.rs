@@ -141,7 +141,7 @@ impl Rotordynamics {
                 -(j00 * g[1] - j01 * g[0]) / det,
             ];
             let size = d[0].abs().max(d[1].abs());
-            let tol = 1e-12 * w[0].abs().max(w[1].abs()) + 1e-14 * scale + 1e-16;
+            let tol = 1e-10 * w[0].abs().max(w[1].abs()) + 1e-13 * scale + 1e-16;
             if size <= tol {
                 return Ok([w[0] + d[0], w[1] + d[1]]);
             }

@@ -47,8 +47,9 @@ pub struct FilmQuadrature {
 
 impl Default for FilmQuadrature {
     fn default() -> Self {
+        // 40 points: the eccentric reference cases agree to 1e-8 (tests/film_reference.rs).
         FilmQuadrature {
-            arc_points: 24,
+            arc_points: 40,
             edge_points: 4,
         }
     }
@@ -483,9 +484,11 @@ impl Film {
         let theta_lo = -FRAC_PI_2 + sigma_trailing;
         let theta_hi = FRAC_PI_2 - sigma_leading;
         if whole_arc_core || law.core_border().is_none() {
-            cosine_mapped(&self.arc_rule, -FRAC_PI_2, FRAC_PI_2, &mut add);
+            // Smooth, or (Bingham) a square-root edge: one map at most.
+            let depth = u32::from(law.jumps_at_arc_ends());
+            cosine_mapped(&self.arc_rule, -FRAC_PI_2, FRAC_PI_2, depth, &mut add);
         } else {
-            cosine_mapped(&self.arc_rule, theta_lo, theta_hi, &mut add);
+            cosine_mapped(&self.arc_rule, theta_lo, theta_hi, 2, &mut add);
             plain(&self.edge_rule, -FRAC_PI_2, theta_lo, &mut add);
             plain(&self.edge_rule, theta_hi, FRAC_PI_2, &mut add);
         }
@@ -572,14 +575,22 @@ impl Accumulator {
     }
 }
 
-/// Gauss–Legendre on [a, b] after θ = a + (b − a)(1 − cos πt)/2, t ∈ [0, 1]:
-/// clusters points at both ends and turns (θ − a)^{k/2} end behaviour smooth.
-fn cosine_mapped(rule: &[(f64, f64)], a: f64, b: f64, add: &mut impl FnMut(f64, f64)) {
+/// Gauss–Legendre on [a, b] after `depth` nested maps θ = a + (b − a)(1 − cos πt)/2.
+/// One map turns (θ − a)^{k/2} end behaviour smooth (the Bingham plug edge); two
+/// also resolve the ε²-thin layer past the biviscous core border, where u − 1
+/// turns from linear to square-root growth (measured: 24 points give 3e-6 with
+/// one map and 1e-8 with two on the eccentric reference cases).
+fn cosine_mapped(rule: &[(f64, f64)], a: f64, b: f64, depth: u32, add: &mut impl FnMut(f64, f64)) {
     let half = 0.5 * (b - a);
     for &(x, w) in rule {
-        let t = 0.5 * (x + 1.0);
-        let (s, c) = (PI * t).sin_cos();
-        add(a + half * (1.0 - c), 0.5 * w * half * PI * s);
+        let mut t = 0.5 * (x + 1.0);
+        let mut jac = 0.5 * w;
+        for _ in 0..depth {
+            let (s, c) = (PI * t).sin_cos();
+            jac *= 0.5 * PI * s;
+            t = 0.5 * (1.0 - c);
+        }
+        add(a + (b - a) * t, jac * 2.0 * half);
     }
 }
 

@@ -55,7 +55,7 @@ pub struct StepControl {
 impl Default for StepControl {
     fn default() -> Self {
         StepControl {
-            method: Method::Esdirk34,
+            method: Method::Bdf,
             rtol: 1e-8,
             atol_m: 1e-11,
             max_steps: 2_000_000,
@@ -196,7 +196,7 @@ impl Segment<'_> {
                 y[i] = (f1[i] - f0[i]) / delta;
             }
         };
-        let problem = OdeBuilder::<Mat>::new()
+        let mut problem = OdeBuilder::<Mat>::new()
             .t0(t0)
             .h0((*h0).min(t1 - t0))
             .rtol(control.rtol)
@@ -205,6 +205,8 @@ impl Segment<'_> {
             .init(move |_p, _t, y| y.copy_from_slice(&x0), 6)
             .build()
             .map_err(|e| solver_error(t0, e))?;
+        // Our own budget (max_steps over the whole run) is checked in the loop.
+        problem.ode_options.max_number_timesteps = usize::MAX;
 
         macro_rules! run {
             ($solver:expr) => {{
