@@ -18,7 +18,7 @@ import json
 import math
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
 from mrsfd.config import Config, article_toml, load_config
@@ -40,6 +40,10 @@ EXIT_USAGE = 2
 
 class UsageError(Exception):
     """Flags that do not go together (exit code 2)."""
+
+
+class OutputError(Exception):
+    """A result file could not be written (exit code 1)."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -135,16 +139,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0) if isinstance(exc.code, int) or exc.code is None else 1
     except (UsageError, InvalidInputError) as exc:  # includes ConfigError
         return _fail(exc, EXIT_USAGE)
-    except MrsfdError as exc:  # contact, solver
+    except (MrsfdError, OutputError) as exc:  # contact, solver, files
         return _fail(exc, EXIT_FAILURE)
     except BrokenPipeError:
         # The reader went away (``mrsfd ... | head``): stop quietly.
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return EXIT_FAILURE
-    except OSError as exc:
-        where = f" {exc.filename}" if exc.filename else ""
-        return _fail(f"cannot write{where}: {exc.strerror or exc}", EXIT_FAILURE)
     except ImportError as exc:
         return _fail(exc, EXIT_FAILURE)
     except KeyboardInterrupt:
@@ -180,9 +181,9 @@ def _simulate(args: argparse.Namespace) -> None:
     result = config.simulate(**overrides)
 
     if args.csv:
-        result.to_dataframe().to_csv(args.csv, index=False)
+        _write(args.csv, "the CSV", lambda: result.to_dataframe().to_csv(args.csv, index=False))
     if args.plot:
-        _write_plot(result, args.plot)
+        _write(args.plot, "the plot", lambda: _write_plot(result, args.plot))
     if args.json:
         print(json.dumps(result.summary()))
     else:
@@ -223,6 +224,14 @@ def _pair(args: argparse.Namespace, name: str) -> tuple[float, float] | None:
     if start is None or duration is None:
         raise UsageError(f"--{name}-start and --{name}-duration go together")
     return (start, duration)
+
+
+def _write(path: str, what: str, write: Callable[[], object]) -> None:
+    try:
+        write()
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise OutputError(f"cannot write {what} to {path}: {reason}") from None
 
 
 def _write_plot(result: SimulationResult, path: str) -> None:

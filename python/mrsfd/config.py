@@ -37,7 +37,7 @@ from mrsfd.schedules import (
     current_from_dict,
     speed_from_dict,
 )
-from mrsfd.simulation import SimulationOptions, check_option, run
+from mrsfd.simulation import SimulationOptions, run
 
 try:  # Python ≥ 3.11
     import tomllib
@@ -155,14 +155,11 @@ def _from_document(document: Mapping[str, Any], source: str) -> Config:
         current = current_from_dict(_check_schedule(source, "current", document))
         config = config.replace(current=current)
     if "simulation" in document:
-        options = {
-            key: check_option(key, value, f"simulation.{key}")
-            for key, value in document["simulation"].items()
-        }
         try:
-            config = config.replace(options=SimulationOptions(**options))
+            options = SimulationOptions.from_dict(document["simulation"])
         except InvalidInputError as exc:
             raise ConfigError(f"{source}: {_in_simulation_section(str(exc))}") from None
+        config = config.replace(options=options)
     return config
 
 

@@ -35,8 +35,9 @@ class Method(enum.Enum):
     """The time integrator of the core."""
 
     BDF = "bdf"
-    TSIT45 = "tsit45"
     ESDIRK34 = "esdirk34"
+    TR_BDF2 = "tr_bdf2"
+    TSIT45 = "tsit45"
 
 
 def _parse_enum(kind: type[enum.Enum], field: str, value: Any) -> Any:

@@ -9,6 +9,11 @@ os.environ["MPLBACKEND"] = "Agg"
 
 import mrsfd
 import pytest
+from hypothesis import settings
+
+# No example database in the work tree; validation calls are fast but CI machines vary.
+settings.register_profile("mrsfd", database=None, deadline=None)
+settings.load_profile("mrsfd")
 
 # A short piece of the article's run-up: the settled orbit at t_0 = 10.2 s, then 0.3 s of
 # acceleration. It exercises every part of a run in a fraction of the full run's cost.

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import ast
 import inspect
+import re
 from pathlib import Path
 
 import mrsfd
 import pytest
 from mrsfd import _core
+from mrsfd.model import FilmModel
+from mrsfd.simulation import Initial, Method
 
 STUB = Path(mrsfd.__file__).with_name("_core.pyi")
 
@@ -82,3 +85,25 @@ def test_public_api_reexports_the_core_errors():
 def test_public_api_names():
     for name in mrsfd.__all__:
         assert hasattr(mrsfd, name), name
+
+
+def _allowed_names(call) -> set[str]:
+    """The quoted names the core lists as allowed when it refuses a bogus one."""
+    with pytest.raises(_core.InvalidInputError) as info:
+        call()
+    return set(re.findall(r'"([a-z0-9_]+)"', str(info.value).split("allowed", 1)[1]))
+
+
+def test_python_enums_are_the_core_variants():
+    """Types in Python, names in the core: the two sets of names must stay the same."""
+    model = _core.default_model()
+    model["damper"]["film_model"] = "bogus"
+    assert _allowed_names(lambda: _core.validate_model(model)) == {m.value for m in FilmModel}
+    assert _allowed_names(lambda: _core.validate_options({"method": "bogus"})) == {
+        m.value for m in Method
+    }
+    assert _allowed_names(lambda: _core.validate_options({"initial": "bogus"})) == {
+        m.value for m in Initial
+    }
+    for method in Method:
+        _core.validate_options({"method": method.value})
