@@ -96,7 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument(
         "--run-down",
         action="store_true",
-        help="the mirror deceleration 250 -> 150 rad/s from the settled orbit at 250 rad/s",
+        help="the mirror deceleration (250 -> 150 rad/s for the article's run-up), from the "
+        "settled orbit at the higher speed",
     )
     sim.add_argument(
         "--rise-start", type=_finite_float, metavar="S", help="T: linear rise from 0 A"
@@ -136,7 +137,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stdout.flush()
         return 0
     except SystemExit as exc:  # --help and --version
-        return int(exc.code or 0) if isinstance(exc.code, int) or exc.code is None else 1
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     except (UsageError, InvalidInputError) as exc:  # includes ConfigError
         return _fail(exc, EXIT_USAGE)
     except (MrsfdError, OutputError) as exc:  # contact, solver, files

@@ -5,7 +5,14 @@ use std::time::Instant;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let method = Method::parse(args.get(1).map(String::as_str).unwrap_or("esdirk34")).unwrap();
-    let current: f64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(1.0);
+    // "1.0" for a constant current, "drop:T:dT" for a linear drop 1 A -> 0 A.
+    let current_arg = args.get(2).cloned().unwrap_or_else(|| "1.0".into());
+    let current = if let Some(rest) = current_arg.strip_prefix("drop:") {
+        let v: Vec<f64> = rest.split(':').map(|x| x.parse().unwrap()).collect();
+        CurrentSchedule::LinearRamp { from_a: 1.0, to_a: 0.0, start_s: v[0], duration_s: v[1] }
+    } else {
+        CurrentSchedule::Constant { current_a: current_arg.parse().unwrap() }
+    };
     let rtol: f64 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(1e-8);
     let points: usize = args.get(4).map(|s| s.parse().unwrap()).unwrap_or(24);
     let mut options = SimulationOptions::default();
@@ -17,7 +24,7 @@ fn main() {
     let sim = simulate(
         &Model::article(),
         &SpeedSchedule::article_run_up(),
-        &CurrentSchedule::Constant { current_a: current },
+        &current,
         &options,
     );
     let wall = t.elapsed().as_secs_f64();

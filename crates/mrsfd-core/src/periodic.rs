@@ -7,7 +7,7 @@
 
 use crate::error::{MrsfdError, Result};
 use crate::integrate::{Segment, SolverStats, StepControl};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{DMatrix, DVector};
 
 /// Shooting settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -48,6 +48,8 @@ pub fn settled_state(
         reason,
     };
 
+    // Rigid supports hold the journal: only the disc states are unknown.
+    let active = if segment.dynamics.is_rigid() { 4 } else { 6 };
     let t_a = t_start - period;
     let warm = shooting.warm_up_periods as f64 * period;
     let mut x = flow(x_static, t_a - warm, t_a, stats)?;
@@ -72,21 +74,23 @@ pub fn settled_state(
         if norm(&r) <= tolerance {
             return Ok((fx, iteration - 1));
         }
-        let mut jac = SMatrix::<f64, 6, 6>::zeros();
-        for j in 0..6 {
+        let mut jac = DMatrix::<f64>::zeros(active, active);
+        for j in 0..active {
             let delta = 1e-6 * scale[j];
             let mut xp = x;
             xp[j] += delta;
             let fp = flow(xp, t_a, t_start, stats)?;
-            for i in 0..6 {
+            for i in 0..active {
                 jac[(i, j)] = (fp[i] - fx[i]) / delta - if i == j { 1.0 } else { 0.0 };
             }
         }
-        let rhs = -SVector::<f64, 6>::from_column_slice(&r);
-        let step = jac
+        let rhs = -DVector::<f64>::from_column_slice(&r[..active]);
+        let reduced = jac
             .lu()
             .solve(&rhs)
             .ok_or_else(|| fail("singular shooting Jacobian (orbit not isolated)".into()))?;
+        let mut step = [0.0; 6];
+        step[..active].copy_from_slice(reduced.as_slice());
         // Damped update: halve the Newton step until the residual decreases.
         let mut lambda = 1.0;
         loop {

@@ -1,0 +1,119 @@
+//! Tiers 1 and 4 for the rotor: linear critical speeds, the speed profile, Lewis's
+//! run-up asymptote, and the article's published values (SPEC §3, §5, §8).
+
+use mrsfd_core::linear::critical_speeds;
+use mrsfd_core::schedule::speed_at;
+use mrsfd_core::*;
+
+fn run(model: &Model, speed: &SpeedSchedule, current: &CurrentSchedule, options: &SimulationOptions) -> Simulation {
+    simulate(model, speed, current, options).unwrap()
+}
+
+fn options() -> SimulationOptions {
+    SimulationOptions {
+        record: false,
+        ..SimulationOptions::default()
+    }
+}
+
+/// SPEC §3: 169.4 rad/s with the dampers free, 228.0 rad/s with them locked.
+#[test]
+fn linear_critical_speeds_match_the_article() {
+    let c = critical_speeds(&Model::article()).unwrap();
+    assert!((c.free_rad_s - 169.4).abs() < 0.05, "{}", c.free_rad_s);
+    assert!((c.locked_rad_s - 228.0).abs() < 0.05, "{}", c.locked_rad_s);
+}
+
+/// SPEC §5: the rotor passes 195 rad/s at 10.67 s; the angle integrates the speed.
+#[test]
+fn run_up_profile_passes_195_rad_s_at_10_67_s() {
+    let pieces = SpeedSchedule::article_run_up().pieces();
+    let (mut lo, mut hi) = (10.2, 11.2);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if speed_at(&pieces, mid).speed < 195.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    assert!((lo - 10.67).abs() < 0.005, "195 rad/s at {lo} s");
+    // ϑ(t₂) − ϑ(t₁) = ∫ω dt (Simpson, fine) across the ramp and its ends.
+    let (t1, t2) = (10.0, 11.5);
+    let n = 3000;
+    let h = (t2 - t1) / n as f64;
+    let mut integral = 0.0;
+    for i in 0..=n {
+        let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+        integral += w * speed_at(&pieces, t1 + i as f64 * h).speed;
+    }
+    integral *= h / 3.0;
+    let dtheta = speed_at(&pieces, t2).angle - speed_at(&pieces, t1).angle;
+    assert!((dtheta - integral).abs() < 1e-9 * integral);
+    let down = SpeedSchedule::article_run_down().pieces();
+    assert!((speed_at(&down, 10.2 + 0.47).speed - (400.0 - speed_at(&pieces, 10.67).speed)).abs() < 1e-9);
+}
+
+/// Lewis (1932): an undamped rotor accelerated at α through ω_n peaks at
+/// 1.4672 e / √η with η = α/ω_n² (rigid supports: the film switched off).
+#[test]
+fn undamped_run_up_peaks_at_the_lewis_asymptote() {
+    let mut model = Model::article();
+    model.damper.film_model = FilmModel::Rigid;
+    model.rotor.gravity_m_per_s2 = 0.0;
+    model.rotor.external_damping_n_s_per_m = 0.0;
+    model.rotor.material_damping_time_s = 1e-12;
+    let wn = critical_speeds(&model).unwrap().locked_rad_s;
+    let e = model.rotor.unbalance_eccentricity_m;
+    for eta in [1e-3, 2.5e-4] {
+        let alpha = eta * wn * wn;
+        let (w_a, w_b) = (0.6 * wn, 1.4 * wn);
+        let speed = SpeedSchedule::Table {
+            time_s: vec![1.0, 1.0 + (w_b - w_a) / alpha],
+            speed_rad_s: vec![w_a, w_b],
+        };
+        let sim = run(&model, &speed, &CurrentSchedule::Constant { current_a: 0.0 }, &options());
+        let lewis = 1.4672 * e / eta.sqrt();
+        let ratio = sim.max_radial_window.value / lewis;
+        assert!((ratio - 1.0).abs() < 0.03, "η = {eta}: peak {} m, Lewis {lewis} m", sim.max_radial_window.value);
+    }
+}
+
+/// SPEC §8: ψ = 240°, constant 1 A: 453 μm (article), 454 μm (independent implementation).
+#[test]
+fn article_constant_one_amp_peaks_at_453_um() {
+    let sim = run(
+        &Model::article(),
+        &SpeedSchedule::article_run_up(),
+        &CurrentSchedule::Constant { current_a: 1.0 },
+        &options(),
+    );
+    let r = sim.max_radial_window.value * 1e6;
+    assert!((r / 453.0 - 1.0).abs() < 0.01, "R = {r} um");
+}
+
+/// SPEC §8: constant 0 A gives about 1120 μm in an independent implementation of §3–§5
+/// (the article's 864 μm is not reproduced by the model that reproduces its other results).
+#[test]
+fn article_constant_zero_amp_peaks_near_1120_um() {
+    let sim = run(
+        &Model::article(),
+        &SpeedSchedule::article_run_up(),
+        &CurrentSchedule::Constant { current_a: 0.0 },
+        &options(),
+    );
+    let r = sim.max_radial_window.value * 1e6;
+    assert!((r / 1120.0 - 1.0).abs() < 0.01, "R = {r} um");
+}
+
+/// SPEC §8: the optimized linear drop (T ≈ 10.5 s, ΔT ≈ 0.6 s) is about 40 % below the
+/// sudden switch-off at 10.67 s.
+#[test]
+fn linear_drop_is_about_40_percent_below_sudden_switch_off() {
+    let drop = |t: f64, dt: f64| CurrentSchedule::LinearRamp { from_a: 1.0, to_a: 0.0, start_s: t, duration_s: dt };
+    let speed = SpeedSchedule::article_run_up();
+    let sudden = run(&Model::article(), &speed, &drop(10.67, 0.0), &options()).max_radial_window.value;
+    let linear = run(&Model::article(), &speed, &drop(10.5, 0.6), &options()).max_radial_window.value;
+    let reduction = 1.0 - linear / sudden;
+    assert!((0.35..0.45).contains(&reduction), "sudden {sudden}, linear {linear}, reduction {reduction}");
+}
