@@ -164,7 +164,7 @@ def _from_document(document: Mapping[str, Any], source: str) -> Config:
 
 
 def _in_simulation_section(message: str) -> str:
-    """The core names an option options.x, film_quadrature.x or x; the file has simulation.x."""
+    """The core names an option options.x; the file has simulation.x."""
     match = re.match(r"invalid ([\w.\[\]]+): (.*)", message)
     if not match:
         return message

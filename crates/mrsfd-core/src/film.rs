@@ -59,14 +59,14 @@ impl FilmQuadrature {
     pub fn validate(&self) -> Result<()> {
         if !(4..=400).contains(&self.arc_points) {
             return Err(MrsfdError::invalid(
-                "film_quadrature.arc_points",
+                "options.arc_points",
                 self.arc_points,
                 "an integer from 4 to 400",
             ));
         }
         if !(1..=64).contains(&self.edge_points) {
             return Err(MrsfdError::invalid(
-                "film_quadrature.edge_points",
+                "options.edge_points",
                 self.edge_points,
                 "an integer from 1 to 64",
             ));
