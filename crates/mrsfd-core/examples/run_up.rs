@@ -9,9 +9,16 @@ fn main() {
     let current_arg = args.get(2).cloned().unwrap_or_else(|| "1.0".into());
     let current = if let Some(rest) = current_arg.strip_prefix("drop:") {
         let v: Vec<f64> = rest.split(':').map(|x| x.parse().unwrap()).collect();
-        CurrentSchedule::LinearRamp { from_a: 1.0, to_a: 0.0, start_s: v[0], duration_s: v[1] }
+        CurrentSchedule::LinearRamp {
+            from_a: 1.0,
+            to_a: 0.0,
+            start_s: v[0],
+            duration_s: v[1],
+        }
     } else {
-        CurrentSchedule::Constant { current_a: current_arg.parse().unwrap() }
+        CurrentSchedule::Constant {
+            current_a: current_arg.parse().unwrap(),
+        }
     };
     let rtol: f64 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(1e-8);
     let points: usize = args.get(4).map(|s| s.parse().unwrap()).unwrap_or(24);

@@ -105,7 +105,9 @@ impl Rotordynamics {
         // b = b_M v − k (r_D − r) − 2 k_D r_D − ω b_M rot(r − r_D) + (0, m g).
         let mut b = [0.0; 2];
         for i in 0..2 {
-            b[i] = bm * v[i] - self.shaft_stiffness * (rd[i] - r[i]) - self.cage_stiffness_both * rd[i]
+            b[i] = bm * v[i]
+                - self.shaft_stiffness * (rd[i] - r[i])
+                - self.cage_stiffness_both * rd[i]
                 - drive.speed * bm * rel[i];
         }
         b[1] += self.weight;

@@ -38,7 +38,9 @@ pub enum MrsfdError {
     Solver { time_s: f64, reason: String },
 
     /// The periodic steady-state solver (shooting) did not converge.
-    #[error("periodic orbit at {speed_rad_s} rad/s did not converge: {reason}. Try initial = \"rest\".")]
+    #[error(
+        "periodic orbit at {speed_rad_s} rad/s did not converge: {reason}. Try initial = \"rest\"."
+    )]
     PeriodicOrbit { speed_rad_s: f64, reason: String },
 }
 

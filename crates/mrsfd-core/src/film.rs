@@ -364,7 +364,7 @@ impl Film {
     /// Force of one damper on the journal at `position` (y_D, z_D) moving at `velocity`.
     pub fn force(&self, current: f64, position: [f64; 2], velocity: [f64; 2]) -> Result<FilmForce> {
         let radius = position[0].hypot(position[1]);
-        if !(radius < self.clearance) {
+        if radius >= self.clearance || radius.is_nan() {
             return Err(MrsfdError::Contact {
                 time_s: f64::NAN,
                 y_d_m: position[0],
@@ -453,13 +453,8 @@ impl Film {
             if a_centre <= a_border {
                 whole_arc_core = true;
             } else {
-                sigma_trailing = self.core_border_angle(
-                    a0,
-                    a_border,
-                    r_along,
-                    r_across,
-                    ArcEnd::Trailing,
-                );
+                sigma_trailing =
+                    self.core_border_angle(a0, a_border, r_along, r_across, ArcEnd::Trailing);
                 sigma_leading =
                     self.core_border_angle(a0, a_border, r_along, r_across, ArcEnd::Leading);
             }
@@ -504,7 +499,8 @@ impl Film {
         if law.jumps_at_arc_ends() {
             // The arc turns with the velocity and the load is finite at its ends:
             // ∂/∂v of the moving limits adds −2R (W₊ + W₋) t tᵀ / |v|.
-            let plug = |h: f64| tau_c0 * h.powf(-self.yield_exponent) * self.length.powi(2) / (4.0 * h);
+            let plug =
+                |h: f64| tau_c0 * h.powf(-self.yield_exponent) * self.length.powi(2) / (4.0 * h);
             let w_ends = plug(self.clearance - r_across) + plug(self.clearance + r_across);
             let k = scale * w_ends / speed;
             out.jacobian[0][0] += k * that[0] * that[0];
@@ -517,7 +513,14 @@ impl Film {
 
     /// Distance σ from an arc end to where A(θ) = a_border, by safeguarded Newton
     /// on ln A − ln a_border, which is close to linear in ln σ near the end.
-    fn core_border_angle(&self, a0: f64, a_border: f64, r_along: f64, r_across: f64, end: ArcEnd) -> f64 {
+    fn core_border_angle(
+        &self,
+        a0: f64,
+        a_border: f64,
+        r_along: f64,
+        r_across: f64,
+        end: ArcEnd,
+    ) -> f64 {
         let sign = match end {
             ArcEnd::Trailing => -1.0,
             ArcEnd::Leading => 1.0,
@@ -534,7 +537,10 @@ impl Film {
         };
         let (mut lo, mut hi) = (0.0_f64, FRAC_PI_2);
         let h_end = self.clearance - r_across * sign;
-        let mut sigma = ((a_border / a0) * h_end.powf(-m)).min(1.0).asin().max(1e-300);
+        let mut sigma = ((a_border / a0) * h_end.powf(-m))
+            .min(1.0)
+            .asin()
+            .max(1e-300);
         for _ in 0..100 {
             let (f, df) = f_df(sigma);
             if f > 0.0 {
@@ -543,7 +549,7 @@ impl Film {
                 lo = sigma;
             }
             let mut next = sigma - f / df;
-            if !(next > lo && next < hi) || !next.is_finite() {
+            if !(next > lo && next < hi && next.is_finite()) {
                 next = 0.5 * (lo + hi);
             }
             if (next - sigma).abs() <= 1e-15 * sigma + 1e-300 {

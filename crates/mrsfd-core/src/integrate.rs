@@ -67,7 +67,11 @@ impl StepControl {
     pub fn validate(&self) -> Result<()> {
         positive("options.rtol", self.rtol)?;
         if self.rtol >= 1e-2 || self.rtol < 1e-14 {
-            return Err(MrsfdError::invalid("options.rtol", self.rtol, "1e-14 ≤ rtol < 1e-2"));
+            return Err(MrsfdError::invalid(
+                "options.rtol",
+                self.rtol,
+                "1e-14 ≤ rtol < 1e-2",
+            ));
         }
         positive("options.atol", self.atol_m)?;
         if self.max_steps == 0 {
@@ -93,6 +97,13 @@ impl SolverStats {
         self.jacobian_evaluations += other.jacobian_evaluations;
         self.nonlinear_failures += other.nonlinear_failures;
     }
+}
+
+/// What one segment hands the next: the last step size, and the work so far.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Carry {
+    pub step_size: f64,
+    pub stats: SolverStats,
 }
 
 /// What an accepted step shows its observer: the interval and the dense output on it.
@@ -129,7 +140,10 @@ impl Segment<'_> {
     /// so the solver retries with a smaller step and reports only persistent ones.
     fn rhs(&self, x: &[f64], t: f64, out: &mut [f64], failure: &RefCell<Option<MrsfdError>>) {
         let xs: [f64; 6] = x.try_into().expect("state of length 6");
-        match self.dynamics.derivative(&xs, &self.drive(t), self.journal_guess.get(), self.counters) {
+        match self
+            .dynamics
+            .derivative(&xs, &self.drive(t), self.journal_guess.get(), self.counters)
+        {
             Ok((dx, w)) => {
                 out.copy_from_slice(&dx);
                 self.journal_guess.set(w);
@@ -142,17 +156,15 @@ impl Segment<'_> {
     }
 
     /// Integrate from (t0, x0) to t1, calling `observe` after every accepted step.
-    /// `h0` carries the step size from one segment into the next.
     pub fn integrate(
         &self,
         control: &StepControl,
-        t0: f64,
-        t1: f64,
+        (t0, t1): (f64, f64),
         x0: [f64; 6],
-        h0: &mut f64,
-        stats: &mut SolverStats,
+        carry: &mut Carry,
         observe: &mut dyn FnMut(&StepView) -> Result<()>,
     ) -> Result<[f64; 6]> {
+        let (h0, stats) = (&mut carry.step_size, &mut carry.stats);
         let failure = RefCell::new(None);
         let omega_ref = self.speed.at(t0).speed.max(1.0);
         let length_scale = self.dynamics.length_scale();
@@ -261,7 +273,10 @@ impl Segment<'_> {
                             }
                         }
                         Err(e) => {
-                            return Err(failure.borrow_mut().take().unwrap_or_else(|| solver_error(t_prev, e)));
+                            return Err(failure
+                                .borrow_mut()
+                                .take()
+                                .unwrap_or_else(|| solver_error(t_prev, e)));
                         }
                     }
                 }
@@ -289,13 +304,10 @@ impl Segment<'_> {
             Method::Tsit45 => run!(problem.tsit45()),
         };
         if x1.iter().any(|v| !v.is_finite()) {
-            return Err(failure
-                .borrow_mut()
-                .take()
-                .unwrap_or(MrsfdError::Solver {
-                    time_s: t1,
-                    reason: "the state became non-finite".into(),
-                }));
+            return Err(failure.borrow_mut().take().unwrap_or(MrsfdError::Solver {
+                time_s: t1,
+                reason: "the state became non-finite".into(),
+            }));
         }
         Ok(x1)
     }
@@ -325,7 +337,9 @@ pub fn with_time(e: MrsfdError, t: f64) -> MrsfdError {
             clearance_m,
         },
         MrsfdError::JournalVelocity {
-            iterations, residual, ..
+            iterations,
+            residual,
+            ..
         } => MrsfdError::JournalVelocity {
             time_s: t,
             iterations,

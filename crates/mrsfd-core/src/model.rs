@@ -164,10 +164,7 @@ impl Model {
             return Err(MrsfdError::invalid(
                 "fluid.core_viscosity_pa_s",
                 f.core_viscosity_pa_s,
-                &format!(
-                    "greater than fluid.viscosity_pa_s = {}",
-                    f.viscosity_pa_s
-                ),
+                &format!("greater than fluid.viscosity_pa_s = {}", f.viscosity_pa_s),
             ));
         }
         non_negative(
@@ -176,10 +173,7 @@ impl Model {
         )?;
         positive("fluid.yield_stress_exponent", f.yield_stress_exponent)?;
         positive("fluid.relative_permeability", f.relative_permeability)?;
-        non_negative(
-            "fluid.damper_design_parameter",
-            f.damper_design_parameter,
-        )?;
+        non_negative("fluid.damper_design_parameter", f.damper_design_parameter)?;
         Ok(())
     }
 

@@ -6,7 +6,7 @@
 //! static position bring the start inside Newton's basin.
 
 use crate::error::{MrsfdError, Result};
-use crate::integrate::{Segment, SolverStats, StepControl};
+use crate::integrate::{Carry, Segment, SolverStats, StepControl};
 use nalgebra::{DMatrix, DVector};
 
 /// Shooting settings.
@@ -35,13 +35,37 @@ pub fn settled_state(
     shooting: &Shooting,
     stats: &mut SolverStats,
 ) -> Result<([f64; 6], usize)> {
+    let mut carry = Carry {
+        step_size: 0.0,
+        stats: *stats,
+    };
+    let result = shoot(segment, x_static, t_start, control, shooting, &mut carry);
+    *stats = carry.stats;
+    result
+}
+
+fn shoot(
+    segment: &Segment,
+    x_static: [f64; 6],
+    t_start: f64,
+    control: &StepControl,
+    shooting: &Shooting,
+    carry: &mut Carry,
+) -> Result<([f64; 6], usize)> {
     let omega = segment.speed.at(t_start).speed;
     let period = 2.0 * std::f64::consts::PI / omega;
     let length = segment.dynamics.length_scale();
-    let scale = [length, length, length * omega, length * omega, length, length];
-    let mut h0 = period / 50.0;
-    let mut flow = |x: [f64; 6], t0: f64, t1: f64, stats: &mut SolverStats| -> Result<[f64; 6]> {
-        segment.integrate(control, t0, t1, x, &mut h0, stats, &mut |_| Ok(()))
+    let scale = [
+        length,
+        length,
+        length * omega,
+        length * omega,
+        length,
+        length,
+    ];
+    carry.step_size = period / 50.0;
+    let mut flow = |x: [f64; 6], t0: f64, t1: f64| -> Result<[f64; 6]> {
+        segment.integrate(control, (t0, t1), x, carry, &mut |_| Ok(()))
     };
     let fail = |reason: String| MrsfdError::PeriodicOrbit {
         speed_rad_s: omega,
@@ -52,7 +76,7 @@ pub fn settled_state(
     let active = if segment.dynamics.is_rigid() { 4 } else { 6 };
     let t_a = t_start - period;
     let warm = shooting.warm_up_periods as f64 * period;
-    let mut x = flow(x_static, t_a - warm, t_a, stats)?;
+    let mut x = flow(x_static, t_a - warm, t_a)?;
     let norm = |r: &[f64; 6]| {
         r.iter()
             .zip(scale.iter())
@@ -68,7 +92,7 @@ pub fn settled_state(
         }
         r
     };
-    let mut fx = flow(x, t_a, t_start, stats)?;
+    let mut fx = flow(x, t_a, t_start)?;
     let mut r = residual(&fx, &x);
     for iteration in 1..=shooting.max_iterations {
         if norm(&r) <= tolerance {
@@ -79,7 +103,7 @@ pub fn settled_state(
             let delta = 1e-6 * scale[j];
             let mut xp = x;
             xp[j] += delta;
-            let fp = flow(xp, t_a, t_start, stats)?;
+            let fp = flow(xp, t_a, t_start)?;
             for i in 0..active {
                 jac[(i, j)] = (fp[i] - fx[i]) / delta - if i == j { 1.0 } else { 0.0 };
             }
@@ -98,7 +122,7 @@ pub fn settled_state(
             for i in 0..6 {
                 xn[i] += lambda * step[i];
             }
-            let fxn = flow(xn, t_a, t_start, stats)?;
+            let fxn = flow(xn, t_a, t_start)?;
             let rn = residual(&fxn, &xn);
             if norm(&rn) < norm(&r) || lambda < 1.0 / 64.0 {
                 x = xn;

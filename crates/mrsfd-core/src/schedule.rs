@@ -182,7 +182,9 @@ impl SpeedSchedule {
 impl CurrentSchedule {
     pub fn validate(&self) -> Result<()> {
         match self {
-            CurrentSchedule::Constant { current_a } => non_negative("current.current_a", *current_a),
+            CurrentSchedule::Constant { current_a } => {
+                non_negative("current.current_a", *current_a)
+            }
             CurrentSchedule::LinearRamp {
                 from_a,
                 to_a,
@@ -288,9 +290,24 @@ pub struct SpeedPiece {
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum SpeedPieceKind {
-    Constant { ta: f64, angle0: f64, w: f64 },
-    Linear { ta: f64, wa: f64, slope: f64, angle0: f64 },
-    Cosine { t0: f64, ta: f64, w1: f64, dw: f64, angle0: f64 },
+    Constant {
+        ta: f64,
+        angle0: f64,
+        w: f64,
+    },
+    Linear {
+        ta: f64,
+        wa: f64,
+        slope: f64,
+        angle0: f64,
+    },
+    Cosine {
+        t0: f64,
+        ta: f64,
+        w1: f64,
+        dw: f64,
+        angle0: f64,
+    },
 }
 
 /// (ϑ, ω, ω̇) at one instant.
@@ -380,10 +397,7 @@ impl CurrentPiece {
 
 /// Index of the piece whose interval contains `t` (pieces sorted by start).
 pub fn piece_index<P>(pieces: &[P], start: impl Fn(&P) -> f64, t: f64) -> usize {
-    pieces
-        .iter()
-        .rposition(|p| start(p) <= t)
-        .unwrap_or(0)
+    pieces.iter().rposition(|p| start(p) <= t).unwrap_or(0)
 }
 
 /// Evaluate a whole schedule at t (right-continuous), for output and tests.

@@ -5,7 +5,7 @@
 use crate::dynamics::{Counters, Rotordynamics};
 use crate::error::{finite, MrsfdError, Result};
 use crate::film::FilmQuadrature;
-use crate::integrate::{Segment, SolverStats, StepControl, StepView};
+use crate::integrate::{Carry, Segment, SolverStats, StepControl, StepView};
 use crate::model::{FilmModel, Model};
 use crate::periodic::{settled_state, Shooting};
 use crate::schedule::{piece_index, CurrentPiece, CurrentSchedule, SpeedPiece, SpeedSchedule};
@@ -239,7 +239,10 @@ pub fn simulate(
         return Err(MrsfdError::invalid(
             "options.window_s",
             format!("[{}, {}]", window.0, window.1),
-            &format!("an interval overlapping the run [{start}, {}] s", options.t_end_s),
+            &format!(
+                "an interval overlapping the run [{start}, {}] s",
+                options.t_end_s
+            ),
         ));
     }
 
@@ -262,8 +265,14 @@ pub fn simulate(
         Initial::Periodic => {
             // The pieces in force just before the start must be constant.
             let (sp, cp) = (
-                speed_pieces[speed_pieces.iter().rposition(|p| p.start < start).unwrap_or(0)],
-                current_pieces[current_pieces.iter().rposition(|p| p.start < start).unwrap_or(0)],
+                speed_pieces[speed_pieces
+                    .iter()
+                    .rposition(|p| p.start < start)
+                    .unwrap_or(0)],
+                current_pieces[current_pieces
+                    .iter()
+                    .rposition(|p| p.start < start)
+                    .unwrap_or(0)],
             );
             if !sp.is_constant() || !cp.is_constant() {
                 return Err(MrsfdError::invalid(
@@ -316,7 +325,10 @@ pub fn simulate(
     }
 
     let mut x = x0;
-    let mut h0 = 1e-5;
+    let mut carry = Carry {
+        step_size: 1e-5,
+        stats: stats.solver,
+    };
     for pair in times.windows(2) {
         let (a, b) = (pair[0], pair[1]);
         let mid = 0.5 * (a + b);
@@ -328,7 +340,9 @@ pub fn simulate(
             let (ra, rb) = (disc_rate(&x_prev), disc_rate(&xb));
             let mut candidates = [(radius(&xb), view.t), (f64::NEG_INFINITY, 0.0)];
             if ra > 0.0 && rb < 0.0 {
-                let tm = falling_zero(view.t_prev, view.t, ra, rb, |t| disc_rate(&(view.state_at)(t)));
+                let tm = falling_zero(view.t_prev, view.t, ra, rb, |t| {
+                    disc_rate(&(view.state_at)(t))
+                });
                 candidates[1] = (radius(&(view.state_at)(tm)), tm);
             }
             for (value, time) in candidates {
@@ -363,8 +377,9 @@ pub fn simulate(
             x_prev = xb;
             Ok(())
         };
-        x = seg.integrate(&options.control, a, b, x, &mut h0, &mut stats.solver, &mut observe)?;
+        x = seg.integrate(&options.control, (a, b), x, &mut carry, &mut observe)?;
     }
+    stats.solver = carry.stats;
 
     stats.rhs_evaluations = counters.rhs.get();
     stats.film_force_evaluations = counters.film.get();

@@ -12,10 +12,15 @@ fn r_um(current: &CurrentSchedule, rtol: f64, arc_points: usize) -> f64 {
     o.control.rtol = rtol;
     o.control.atol_m = rtol * 1e-3;
     o.quadrature.arc_points = arc_points;
-    simulate(&Model::article(), &SpeedSchedule::article_run_up(), current, &o)
-        .unwrap()
-        .max_radial_window
-        .value
+    simulate(
+        &Model::article(),
+        &SpeedSchedule::article_run_up(),
+        current,
+        &o,
+    )
+    .unwrap()
+    .max_radial_window
+    .value
         * 1e6
 }
 
@@ -26,8 +31,15 @@ fn assert_converged(current: CurrentSchedule) {
     let r_tol = r_um(&current, rtol / 2.0, n);
     let r_quad = r_um(&current, rtol, 2 * n);
     let r_fine = r_um(&current, rtol / 10.0, 2 * n);
-    for (what, r) in [("half tolerance", r_tol), ("double quadrature", r_quad), ("both, tolerance / 10", r_fine)] {
-        assert!((r - r0).abs() < 0.05, "{current:?}: R = {r0} um, {what}: {r} um");
+    for (what, r) in [
+        ("half tolerance", r_tol),
+        ("double quadrature", r_quad),
+        ("both, tolerance / 10", r_fine),
+    ] {
+        assert!(
+            (r - r0).abs() < 0.05,
+            "{current:?}: R = {r0} um, {what}: {r} um"
+        );
     }
 }
 
@@ -43,12 +55,22 @@ fn r_is_converged_at_constant_zero_amp() {
 
 #[test]
 fn r_is_converged_for_a_linear_drop() {
-    assert_converged(CurrentSchedule::LinearRamp { from_a: 1.0, to_a: 0.0, start_s: 10.5, duration_s: 0.6 });
+    assert_converged(CurrentSchedule::LinearRamp {
+        from_a: 1.0,
+        to_a: 0.0,
+        start_s: 10.5,
+        duration_s: 0.6,
+    });
 }
 
 #[test]
 fn r_is_converged_for_a_sudden_switch_off() {
-    assert_converged(CurrentSchedule::LinearRamp { from_a: 1.0, to_a: 0.0, start_s: 10.67, duration_s: 0.0 });
+    assert_converged(CurrentSchedule::LinearRamp {
+        from_a: 1.0,
+        to_a: 0.0,
+        start_s: 10.67,
+        duration_s: 0.0,
+    });
 }
 
 /// Starting at rest and settling at constant speed converges to the shooting orbit;
@@ -73,7 +95,12 @@ fn integration_from_rest_converges_to_the_settled_orbit() {
         let rest = settle(Initial::Rest, 40.0);
         let article = settle(Initial::Rest, 10.2);
         let gap = |a: &Simulation| {
-            (0..4).map(|i| (a.final_state[i] - periodic.final_state[i]).abs() / if i < 2 { 1.0 } else { 150.0 }).fold(0.0, f64::max)
+            (0..4)
+                .map(|i| {
+                    (a.final_state[i] - periodic.final_state[i]).abs()
+                        / if i < 2 { 1.0 } else { 150.0 }
+                })
+                .fold(0.0, f64::max)
         };
         eprintln!(
             "I = {current} A: rest 40 s vs periodic {:.3e} m; rest 10.2 s vs periodic (at 10.2 s) R {:.4} vs {:.4} um",

@@ -17,13 +17,22 @@ fn article_film() -> Film {
 
 /// Random journal states: |r| < 0.85 c, speeds from 1e-5 to 0.3 m/s, currents 0–1 A.
 fn journal_state() -> impl Strategy<Value = (f64, [f64; 2], [f64; 2])> {
-    (0.0..1.0f64, 0.0..0.85f64, 0.0..6.3f64, -5.0..-0.5f64, 0.0..6.3f64).prop_map(
-        |(i, ecc, pa, lv, va)| {
+    (
+        0.0..1.0f64,
+        0.0..0.85f64,
+        0.0..6.3f64,
+        -5.0..-0.5f64,
+        0.0..6.3f64,
+    )
+        .prop_map(|(i, ecc, pa, lv, va)| {
             let c = 1e-3;
             let speed = 10f64.powf(lv);
-            (i, [ecc * c * pa.cos(), ecc * c * pa.sin()], [speed * va.cos(), speed * va.sin()])
-        },
-    )
+            (
+                i,
+                [ecc * c * pa.cos(), ecc * c * pa.sin()],
+                [speed * va.cos(), speed * va.sin()],
+            )
+        })
 }
 
 proptest! {
@@ -145,7 +154,10 @@ fn large_core_viscosity_tends_to_bingham() {
     let fb = bingham.force(i, r, v).unwrap().force;
     let mut last = f64::INFINITY;
     for eta_c in [3e3, 3e5, 3e7] {
-        let f = film_with(FilmModel::Biviscous, eta_c).force(i, r, v).unwrap().force;
+        let f = film_with(FilmModel::Biviscous, eta_c)
+            .force(i, r, v)
+            .unwrap()
+            .force;
         let rel = (f[0] - fb[0]).hypot(f[1] - fb[1]) / fb[0].hypot(fb[1]);
         assert!(rel < last, "η_C = {eta_c}: {rel}");
         last = rel;

@@ -5,7 +5,10 @@
 use mrsfd_core::{Film, FilmModel, FilmQuadrature, Model};
 
 fn reference_cases() -> Vec<serde_json::Value> {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/film_force_reference.json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/data/film_force_reference.json"
+    );
     let text = std::fs::read_to_string(path).expect("reference data");
     serde_json::from_str::<Vec<serde_json::Value>>(&text).unwrap()
 }
@@ -18,12 +21,21 @@ fn relative_error(quadrature: FilmQuadrature) -> Vec<(String, f64)> {
         let film = Film::new(&model, quadrature).unwrap().unwrap();
         let g = |k: &str| case[k].as_f64().unwrap();
         let f = film
-            .force(g("current_a"), [g("yd_m"), g("zd_m")], [g("vyd_m_s"), g("vzd_m_s")])
+            .force(
+                g("current_a"),
+                [g("yd_m"), g("zd_m")],
+                [g("vyd_m_s"), g("vzd_m_s")],
+            )
             .unwrap();
         let (fy, fz) = (g("fy_n"), g("fz_n"));
         let scale = fy.hypot(fz);
         let err = (f.force[0] - fy).hypot(f.force[1] - fz) / scale;
-        out.push((case["label"].as_str().unwrap_or("?").to_string() + " " + case["model"].as_str().unwrap(), err));
+        out.push((
+            case["label"].as_str().unwrap_or("?").to_string()
+                + " "
+                + case["model"].as_str().unwrap(),
+            err,
+        ));
     }
     out
 }
@@ -37,9 +49,11 @@ fn default_quadrature_matches_brute_force_to_1e_7() {
 
 #[test]
 fn refined_quadrature_matches_brute_force_to_1e_9() {
-    let fine = FilmQuadrature { arc_points: 96, edge_points: 8 };
+    let fine = FilmQuadrature {
+        arc_points: 96,
+        edge_points: 8,
+    };
     for (label, err) in relative_error(fine) {
         assert!(err < 1e-9, "{label}: relative error {err:.3e}");
     }
 }
-

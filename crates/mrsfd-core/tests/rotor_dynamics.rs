@@ -5,7 +5,12 @@ use mrsfd_core::linear::critical_speeds;
 use mrsfd_core::schedule::speed_at;
 use mrsfd_core::*;
 
-fn run(model: &Model, speed: &SpeedSchedule, current: &CurrentSchedule, options: &SimulationOptions) -> Simulation {
+fn run(
+    model: &Model,
+    speed: &SpeedSchedule,
+    current: &CurrentSchedule,
+    options: &SimulationOptions,
+) -> Simulation {
     simulate(model, speed, current, options).unwrap()
 }
 
@@ -44,14 +49,23 @@ fn run_up_profile_passes_195_rad_s_at_10_67_s() {
     let h = (t2 - t1) / n as f64;
     let mut integral = 0.0;
     for i in 0..=n {
-        let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+        let w = if i == 0 || i == n {
+            1.0
+        } else if i % 2 == 1 {
+            4.0
+        } else {
+            2.0
+        };
         integral += w * speed_at(&pieces, t1 + i as f64 * h).speed;
     }
     integral *= h / 3.0;
     let dtheta = speed_at(&pieces, t2).angle - speed_at(&pieces, t1).angle;
     assert!((dtheta - integral).abs() < 1e-9 * integral);
     let down = SpeedSchedule::article_run_down().pieces();
-    assert!((speed_at(&down, 10.2 + 0.47).speed - (400.0 - speed_at(&pieces, 10.67).speed)).abs() < 1e-9);
+    assert!(
+        (speed_at(&down, 10.2 + 0.47).speed - (400.0 - speed_at(&pieces, 10.67).speed)).abs()
+            < 1e-9
+    );
 }
 
 /// Lewis (1932): an undamped rotor accelerated at α through ω_n peaks at
@@ -72,10 +86,19 @@ fn undamped_run_up_peaks_at_the_lewis_asymptote() {
             time_s: vec![1.0, 1.0 + (w_b - w_a) / alpha],
             speed_rad_s: vec![w_a, w_b],
         };
-        let sim = run(&model, &speed, &CurrentSchedule::Constant { current_a: 0.0 }, &options());
+        let sim = run(
+            &model,
+            &speed,
+            &CurrentSchedule::Constant { current_a: 0.0 },
+            &options(),
+        );
         let lewis = 1.4672 * e / eta.sqrt();
         let ratio = sim.max_radial_window.value / lewis;
-        assert!((ratio - 1.0).abs() < 0.03, "η = {eta}: peak {} m, Lewis {lewis} m", sim.max_radial_window.value);
+        assert!(
+            (ratio - 1.0).abs() < 0.03,
+            "η = {eta}: peak {} m, Lewis {lewis} m",
+            sim.max_radial_window.value
+        );
     }
 }
 
@@ -110,10 +133,22 @@ fn article_constant_zero_amp_peaks_near_1120_um() {
 /// sudden switch-off at 10.67 s.
 #[test]
 fn linear_drop_is_about_40_percent_below_sudden_switch_off() {
-    let drop = |t: f64, dt: f64| CurrentSchedule::LinearRamp { from_a: 1.0, to_a: 0.0, start_s: t, duration_s: dt };
+    let drop = |t: f64, dt: f64| CurrentSchedule::LinearRamp {
+        from_a: 1.0,
+        to_a: 0.0,
+        start_s: t,
+        duration_s: dt,
+    };
     let speed = SpeedSchedule::article_run_up();
-    let sudden = run(&Model::article(), &speed, &drop(10.67, 0.0), &options()).max_radial_window.value;
-    let linear = run(&Model::article(), &speed, &drop(10.5, 0.6), &options()).max_radial_window.value;
+    let sudden = run(&Model::article(), &speed, &drop(10.67, 0.0), &options())
+        .max_radial_window
+        .value;
+    let linear = run(&Model::article(), &speed, &drop(10.5, 0.6), &options())
+        .max_radial_window
+        .value;
     let reduction = 1.0 - linear / sudden;
-    assert!((0.35..0.45).contains(&reduction), "sudden {sudden}, linear {linear}, reduction {reduction}");
+    assert!(
+        (0.35..0.45).contains(&reduction),
+        "sudden {sudden}, linear {linear}, reduction {reduction}"
+    );
 }

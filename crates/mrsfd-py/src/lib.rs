@@ -33,7 +33,11 @@ fn exceptions(py: Python<'_>) -> &[Py<PyType>; 4] {
         };
         let exception = py.get_type::<pyo3::exceptions::PyException>();
         let value_error = py.get_type::<pyo3::exceptions::PyValueError>();
-        let base = make("MrsfdError", PyTuple::new(py, [exception]).unwrap(), "Base class of mrsfd errors.");
+        let base = make(
+            "MrsfdError",
+            PyTuple::new(py, [exception]).unwrap(),
+            "Base class of mrsfd errors.",
+        );
         let b = base.bind(py).clone();
         let invalid = make(
             "InvalidInputError",
@@ -63,9 +67,9 @@ fn to_py(e: MrsfdError) -> PyErr {
     match e {
         MrsfdError::InvalidInput { .. } => raise(1, msg),
         MrsfdError::Contact { .. } => raise(2, msg),
-        MrsfdError::JournalVelocity { .. } | MrsfdError::Solver { .. } | MrsfdError::PeriodicOrbit { .. } => {
-            raise(3, msg)
-        }
+        MrsfdError::JournalVelocity { .. }
+        | MrsfdError::Solver { .. }
+        | MrsfdError::PeriodicOrbit { .. } => raise(3, msg),
     }
 }
 
@@ -213,8 +217,14 @@ fn model_to<'py>(py: Python<'py>, m: &Model) -> PyResult<Bound<'py, PyDict>> {
     let rotor = PyDict::new(py);
     rotor.set_item("disc_mass_kg", m.rotor.disc_mass_kg)?;
     rotor.set_item("shaft_stiffness_n_per_m", m.rotor.shaft_stiffness_n_per_m)?;
-    rotor.set_item("cage_spring_stiffness_n_per_m", m.rotor.cage_spring_stiffness_n_per_m)?;
-    rotor.set_item("external_damping_n_s_per_m", m.rotor.external_damping_n_s_per_m)?;
+    rotor.set_item(
+        "cage_spring_stiffness_n_per_m",
+        m.rotor.cage_spring_stiffness_n_per_m,
+    )?;
+    rotor.set_item(
+        "external_damping_n_s_per_m",
+        m.rotor.external_damping_n_s_per_m,
+    )?;
     rotor.set_item("material_damping_time_s", m.rotor.material_damping_time_s)?;
     rotor.set_item("unbalance_eccentricity_m", m.rotor.unbalance_eccentricity_m)?;
     rotor.set_item("gravity_m_per_s2", m.rotor.gravity_m_per_s2)?;
@@ -226,7 +236,10 @@ fn model_to<'py>(py: Python<'py>, m: &Model) -> PyResult<Bound<'py, PyDict>> {
     let fluid = PyDict::new(py);
     fluid.set_item("viscosity_pa_s", m.fluid.viscosity_pa_s)?;
     fluid.set_item("core_viscosity_pa_s", m.fluid.core_viscosity_pa_s)?;
-    fluid.set_item("yield_stress_coefficient_pa", m.fluid.yield_stress_coefficient_pa)?;
+    fluid.set_item(
+        "yield_stress_coefficient_pa",
+        m.fluid.yield_stress_coefficient_pa,
+    )?;
     fluid.set_item("yield_stress_exponent", m.fluid.yield_stress_exponent)?;
     fluid.set_item("relative_permeability", m.fluid.relative_permeability)?;
     fluid.set_item("damper_design_parameter", m.fluid.damper_design_parameter)?;
@@ -411,7 +424,10 @@ fn validate_options(options: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
 }
 
 #[pyfunction]
-fn critical_speeds<'py>(py: Python<'py>, model: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+fn critical_speeds<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
     let c = core_critical_speeds(&model_from(model)?).map_err(to_py)?;
     let out = PyDict::new(py);
     out.set_item("free_rad_s", c.free_rad_s)?;
@@ -441,11 +457,21 @@ fn film_force<'py>(
         mrsfd_core::error::finite(name, v).map_err(to_py)?;
     }
     mrsfd_core::error::non_negative("current_a", current_a).map_err(to_py)?;
-    let film = Film::new(&m, FilmQuadrature { arc_points, edge_points })
-        .map_err(to_py)?
-        .ok_or_else(|| invalid("damper.film_model", "has no film (\"none\" or \"rigid\")"))?;
+    let film = Film::new(
+        &m,
+        FilmQuadrature {
+            arc_points,
+            edge_points,
+        },
+    )
+    .map_err(to_py)?
+    .ok_or_else(|| invalid("damper.film_model", "has no film (\"none\" or \"rigid\")"))?;
     let f = film
-        .force(current_a, [position_m.0, position_m.1], [velocity_m_s.0, velocity_m_s.1])
+        .force(
+            current_a,
+            [position_m.0, position_m.1],
+            [velocity_m_s.0, velocity_m_s.1],
+        )
         .map_err(to_py)?;
     let out = PyDict::new(py);
     out.set_item("force_n", (f.force[0], f.force[1]))?;
@@ -463,23 +489,32 @@ fn simulate<'py>(
     current: &Bound<'py, PyAny>,
     options: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (m, s, c, o) = (model_from(model)?, speed_from(speed)?, current_from(current)?, options_from(options)?);
+    let (m, s, c, o) = (
+        model_from(model)?,
+        speed_from(speed)?,
+        current_from(current)?,
+        options_from(options)?,
+    );
     let started = std::time::Instant::now();
-    let sim = py
-        .detach(|| core_simulate(&m, &s, &c, &o))
-        .map_err(to_py)?;
+    let sim = py.detach(|| core_simulate(&m, &s, &c, &o)).map_err(to_py)?;
     let wall = started.elapsed().as_secs_f64();
     let out = PyDict::new(py);
     let h = &sim.history;
     let column = |i: usize| -> Vec<f64> { h.state.iter().map(|x| x[i]).collect() };
     let arr = |v: Vec<f64>| -> Bound<'py, PyArray1<f64>> { v.into_pyarray(py) };
     out.set_item("t_s", arr(h.t.clone()))?;
-    for (i, name) in ["y_m", "z_m", "vy_m_s", "vz_m_s", "yd_m", "zd_m"].iter().enumerate() {
+    for (i, name) in ["y_m", "z_m", "vy_m_s", "vz_m_s", "yd_m", "zd_m"]
+        .iter()
+        .enumerate()
+    {
         out.set_item(*name, arr(column(i)))?;
     }
     out.set_item("omega_rad_s", arr(h.speed.clone()))?;
     out.set_item("current_a", arr(h.current.clone()))?;
-    out.set_item("radial_m", arr(h.state.iter().map(|x| x[0].hypot(x[1])).collect()))?;
+    out.set_item(
+        "radial_m",
+        arr(h.state.iter().map(|x| x[0].hypot(x[1])).collect()),
+    )?;
     out.set_item("max_radial_displacement_m", sim.max_radial_window.value)?;
     out.set_item("time_of_max_s", sim.max_radial_window.time)?;
     out.set_item("max_radial_displacement_run_m", sim.max_radial_run.value)?;
@@ -505,7 +540,12 @@ fn simulate<'py>(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
-    let names = ["MrsfdError", "InvalidInputError", "ContactError", "SolverError"];
+    let names = [
+        "MrsfdError",
+        "InvalidInputError",
+        "ContactError",
+        "SolverError",
+    ];
     for (name, ty) in names.iter().zip(exceptions(py).iter()) {
         m.add(*name, ty.bind(py))?;
     }
