@@ -143,7 +143,9 @@ impl Rotordynamics {
                 -(j00 * g[1] - j01 * g[0]) / det,
             ];
             let size = d[0].abs().max(d[1].abs());
-            let tol = 1e-10 * w[0].abs().max(w[1].abs()) + 1e-13 * scale + 1e-16;
+            // The accepted w + d is within |d| · (Jacobian error ≲ 1 %) of the root:
+            // 1e-7 · |w| leaves ~1e-9 · |w|, far below what the integrator resolves.
+            let tol = 1e-7 * w[0].abs().max(w[1].abs()) + 1e-12 * scale + 1e-16;
             if size <= tol {
                 return Ok([w[0] + d[0], w[1] + d[1]]);
             }
@@ -199,6 +201,106 @@ impl Rotordynamics {
             iterations: 60,
             residual: g[0].hypot(g[1]),
         })
+    }
+
+    /// ∂(dx/dt)/∂x, by the implicit function theorem on the journal equations:
+    /// ∂w/∂x = −J⁻¹ ∂G/∂x with J = b_M I − 2 ∂F/∂w. Only ∂F/∂r_D is differenced
+    /// (two film forces); everything else is exact.
+    pub fn jacobian(
+        &self,
+        x: &[f64; 6],
+        drive: &Drive,
+        guess: [f64; 2],
+        counters: &Counters,
+    ) -> Result<[[f64; 6]; 6]> {
+        let w = self.journal_velocity(x, drive, guess, counters)?;
+        let (k, kd2, bm, om) = (
+            self.shaft_stiffness,
+            self.cage_stiffness_both,
+            self.material_damping,
+            drive.speed,
+        );
+        // R = [[0, −1], [1, 0]] (rot), I = identity.
+        let rot_m = [[0.0, -1.0], [1.0, 0.0]];
+        let eye = [[1.0, 0.0], [0.0, 1.0]];
+        // ∂b/∂r, ∂b/∂v, ∂b/∂r_D of b = b_M v − k(r_D − r) − 2k_D r_D − ω b_M rot(r − r_D) + m g e_z.
+        let mut db = [[[0.0; 2]; 2]; 3];
+        for i in 0..2 {
+            for j in 0..2 {
+                db[0][i][j] = k * eye[i][j] - om * bm * rot_m[i][j];
+                db[1][i][j] = bm * eye[i][j];
+                db[2][i][j] = -(k + kd2) * eye[i][j] + om * bm * rot_m[i][j];
+            }
+        }
+        // dw[block][i][j] = ∂w_i/∂(block_j).
+        let mut dw = [[[0.0; 2]; 2]; 3];
+        match (&self.film, self.support) {
+            (_, FilmModel::Rigid) => {}
+            (None, _) => {
+                for (dwb, dbb) in dw.iter_mut().zip(db.iter()) {
+                    for i in 0..2 {
+                        for j in 0..2 {
+                            dwb[i][j] = dbb[i][j] / bm;
+                        }
+                    }
+                }
+            }
+            (Some(film), _) => {
+                let rd = [x[4], x[5]];
+                counters.film.set(counters.film.get() + 3);
+                let fw = film.force(drive.current, rd, w)?.jacobian;
+                let h = 1e-7 * self.clearance;
+                let mut fr = [[0.0; 2]; 2];
+                for j in 0..2 {
+                    let mut rp = rd;
+                    rp[j] += h;
+                    let fp = film.force(drive.current, rp, w)?.force;
+                    let mut rm = rd;
+                    rm[j] -= h;
+                    let fm = film.force(drive.current, rm, w)?.force;
+                    for i in 0..2 {
+                        fr[i][j] = (fp[i] - fm[i]) / (2.0 * h);
+                    }
+                }
+                let j00 = bm - 2.0 * fw[0][0];
+                let j01 = -2.0 * fw[0][1];
+                let j10 = -2.0 * fw[1][0];
+                let j11 = bm - 2.0 * fw[1][1];
+                let det = j00 * j11 - j01 * j10;
+                let inv = [[j11 / det, -j01 / det], [-j10 / det, j00 / det]];
+                // ∂G/∂x_block = −2 F_r δ(block = r_D) − ∂b/∂x_block; ∂w = −J⁻¹ ∂G.
+                for (block, dwb) in dw.iter_mut().enumerate() {
+                    let mut dg = [[0.0; 2]; 2];
+                    for i in 0..2 {
+                        for j in 0..2 {
+                            dg[i][j] =
+                                -db[block][i][j] - if block == 2 { 2.0 * fr[i][j] } else { 0.0 };
+                        }
+                    }
+                    for i in 0..2 {
+                        for j in 0..2 {
+                            dwb[i][j] = -(inv[i][0] * dg[0][j] + inv[i][1] * dg[1][j]);
+                        }
+                    }
+                }
+            }
+        }
+        let m = self.mass;
+        let cd = self.disc_damping + bm;
+        let mut jac = [[0.0; 6]; 6];
+        for i in 0..2 {
+            jac[i][2 + i] = 1.0;
+            for j in 0..2 {
+                // a = [−(b_P + b_M) v + b_M w − k (r − r_D) + ω b_M rot(r − r_D) + unbalance]/m.
+                jac[2 + i][j] = (bm * dw[0][i][j] - k * eye[i][j] + om * bm * rot_m[i][j]) / m;
+                jac[2 + i][2 + j] = (bm * dw[1][i][j] - cd * eye[i][j]) / m;
+                jac[2 + i][4 + j] = (bm * dw[2][i][j] + k * eye[i][j] - om * bm * rot_m[i][j]) / m;
+                jac[4 + i][j] = dw[0][i][j];
+                jac[4 + i][2 + j] = dw[1][i][j];
+                jac[4 + i][4 + j] = dw[2][i][j];
+            }
+        }
+        Ok(jac)
     }
 
     /// dx/dt and the journal velocity w for state x (SPEC §3 disc equations).

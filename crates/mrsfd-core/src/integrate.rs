@@ -99,6 +99,9 @@ impl SolverStats {
     }
 }
 
+/// A Jacobian of the reduced ODE and the (t, x) it belongs to.
+type JacobianAt = (f64, [f64; 6], [[f64; 6]; 6]);
+
 /// What one segment hands the next: the last step size, and the work so far.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Carry {
@@ -181,31 +184,31 @@ impl Segment<'_> {
             .map(|s| control.atol_m * s / length_scale)
             .collect();
         let rhs = |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| self.rhs(x, t, y, &failure);
-        // Jacobian–vector products by a forward difference scaled per component:
-        // the Jacobian only steers Newton, it does not set the accuracy.
+        // Jacobian–vector products from the analytic Jacobian of the reduced ODE,
+        // computed once per (t, x): diffsol asks for one column at a time.
+        let cache: RefCell<Option<JacobianAt>> = RefCell::new(None);
         let jvp = |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
-            let mut delta = f64::INFINITY;
-            for i in 0..6 {
-                if v[i] != 0.0 {
-                    delta = delta.min(1e-7 * (x[i].abs() + scales[i]) / v[i].abs());
+            let xs: [f64; 6] = x.try_into().expect("state of length 6");
+            let mut cached = cache.borrow_mut();
+            let fresh = !matches!(&*cached, Some((tc, xc, _)) if *tc == t && *xc == xs);
+            if fresh {
+                match self.dynamics.jacobian(
+                    &xs,
+                    &self.drive(t),
+                    self.journal_guess.get(),
+                    self.counters,
+                ) {
+                    Ok(j) => *cached = Some((t, xs, j)),
+                    Err(e) => {
+                        *failure.borrow_mut() = Some(with_time(e, t));
+                        y.fill(f64::NAN);
+                        return;
+                    }
                 }
             }
-            if !delta.is_finite() {
-                y.fill(0.0);
-                return;
-            }
-            let mut f0 = [0.0; 6];
-            let mut f1 = [0.0; 6];
-            let mut xp = [0.0; 6];
-            for i in 0..6 {
-                xp[i] = x[i] + delta * v[i];
-            }
-            let guess = self.journal_guess.get();
-            self.rhs(x, t, &mut f0, &failure);
-            self.rhs(&xp, t, &mut f1, &failure);
-            self.journal_guess.set(guess);
-            for i in 0..6 {
-                y[i] = (f1[i] - f0[i]) / delta;
+            let j = &cached.as_ref().unwrap().2;
+            for (yi, row) in y.iter_mut().zip(j.iter()) {
+                *yi = row.iter().zip(v.iter()).map(|(a, b)| a * b).sum();
             }
         };
         let mut problem = OdeBuilder::<Mat>::new()

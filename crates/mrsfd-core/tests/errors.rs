@@ -19,9 +19,11 @@ fn article_err(edit: impl Fn(&mut Model)) -> String {
     m.validate().unwrap_err().to_string()
 }
 
+type Edit = Box<dyn Fn(&mut Model)>;
+
 #[test]
 fn invalid_model_fields_are_named_with_their_range() {
-    let cases: Vec<(Box<dyn Fn(&mut Model)>, &str)> = vec![
+    let cases: Vec<(Edit, &str)> = vec![
         (
             Box::new(|m| m.rotor.disc_mass_kg = -250.0),
             "rotor.disc_mass_kg",
