@@ -7,6 +7,7 @@ pub mod film;
 pub mod integrate;
 pub mod linear;
 pub mod model;
+pub mod objective;
 pub mod periodic;
 pub mod schedule;
 pub mod simulate;

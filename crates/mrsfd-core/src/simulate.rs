@@ -12,12 +12,15 @@ use crate::schedule::{piece_index, CurrentPiece, CurrentSchedule, SpeedPiece, Sp
 use std::cell::Cell;
 
 /// How the run begins.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Initial {
     /// On the settled orbit at constant speed and current (shooting); the default.
     Periodic,
     /// At rest in the static position at t = start time, as the article does (from 0 s).
     Rest,
+    /// A given state (y, z, ẏ, ż, y_D, z_D) at the start time, e.g. a settled orbit
+    /// computed once and shared by many runs that differ only after the start.
+    State([f64; 6]),
 }
 
 impl Initial {
@@ -183,12 +186,22 @@ fn falling_zero(a: f64, b: f64, fa: f64, fb: f64, rate: impl Fn(f64) -> f64) -> 
     0.5 * (a + b)
 }
 
-pub fn simulate(
+/// What a run is set up with before it integrates anything.
+struct Setup {
+    dynamics: Rotordynamics,
+    speed_pieces: Vec<SpeedPiece>,
+    current_pieces: Vec<CurrentPiece>,
+    breakpoints: Vec<f64>,
+    start: f64,
+    window: (f64, f64),
+}
+
+fn setup(
     model: &Model,
     speed: &SpeedSchedule,
     current: &CurrentSchedule,
     options: &SimulationOptions,
-) -> Result<Simulation> {
+) -> Result<Setup> {
     model.validate()?;
     speed.validate()?;
     current.validate()?;
@@ -215,7 +228,7 @@ pub fn simulate(
     let start = match (options.start_time_s, options.initial) {
         (Some(t), _) => t,
         (None, Initial::Rest) => 0.0,
-        (None, Initial::Periodic) => {
+        (None, Initial::Periodic | Initial::State(_)) => {
             let mut t = breakpoints.first().copied().unwrap_or(0.0);
             if let Some((a, _)) = options.window_s {
                 t = t.min(a);
@@ -246,22 +259,48 @@ pub fn simulate(
         ));
     }
 
-    let counters = Counters::default();
-    let guess = Cell::new([0.0, 0.0]);
-    let mut stats = RunStats::default();
-    let speed_piece = |t: f64| speed_pieces[piece_index(&speed_pieces, |p| p.start, t)];
-    let current_piece = |t: f64| current_pieces[piece_index(&current_pieces, |p| p.start, t)];
+    Ok(Setup {
+        dynamics,
+        speed_pieces,
+        current_pieces,
+        breakpoints,
+        start,
+        window,
+    })
+}
+
+/// The state the run starts from (settled orbit, rest, or given), at `setup.start`.
+fn start_state(
+    setup: &Setup,
+    options: &SimulationOptions,
+    counters: &Counters,
+    guess: &Cell<[f64; 2]>,
+    stats: &mut RunStats,
+) -> Result<[f64; 6]> {
+    let Setup {
+        dynamics,
+        speed_pieces,
+        current_pieces,
+        start,
+        ..
+    } = setup;
+    let start = *start;
     let segment = |speed: SpeedPiece, current: CurrentPiece| Segment {
-        dynamics: &dynamics,
+        dynamics,
         speed,
         current,
         unbalance_phase: options.unbalance_phase_rad,
-        counters: &counters,
-        journal_guess: &guess,
+        counters,
+        journal_guess: guess,
     };
-
-    let x0 = match options.initial {
+    Ok(match options.initial {
         Initial::Rest => dynamics.static_state(),
+        Initial::State(x) => {
+            for (i, v) in x.iter().enumerate() {
+                finite(&format!("options.initial_state[{i}]"), *v)?;
+            }
+            x
+        }
         Initial::Periodic => {
             // The pieces in force just before the start must be constant.
             let (sp, cp) = (
@@ -292,6 +331,56 @@ pub fn simulate(
             stats.periodic_iterations = iterations;
             x
         }
+    })
+}
+
+/// The settled state at the start of the run, without the run: shared by batch points
+/// that differ only after the start.
+pub fn settled_start(
+    model: &Model,
+    speed: &SpeedSchedule,
+    current: &CurrentSchedule,
+    options: &SimulationOptions,
+) -> Result<[f64; 6]> {
+    let setup = setup(model, speed, current, options)?;
+    let mut stats = RunStats::default();
+    start_state(
+        &setup,
+        options,
+        &Counters::default(),
+        &Cell::new([0.0, 0.0]),
+        &mut stats,
+    )
+}
+
+pub fn simulate(
+    model: &Model,
+    speed: &SpeedSchedule,
+    current: &CurrentSchedule,
+    options: &SimulationOptions,
+) -> Result<Simulation> {
+    let setup = setup(model, speed, current, options)?;
+    let counters = Counters::default();
+    let guess = Cell::new([0.0, 0.0]);
+    let mut stats = RunStats::default();
+    let x0 = start_state(&setup, options, &counters, &guess, &mut stats)?;
+    let Setup {
+        dynamics,
+        speed_pieces,
+        current_pieces,
+        breakpoints,
+        start,
+        window,
+    } = setup;
+    let speed_piece = |t: f64| speed_pieces[piece_index(&speed_pieces, |p| p.start, t)];
+    let current_piece = |t: f64| current_pieces[piece_index(&current_pieces, |p| p.start, t)];
+    let segment = |speed: SpeedPiece, current: CurrentPiece| Segment {
+        dynamics: &dynamics,
+        speed,
+        current,
+        unbalance_phase: options.unbalance_phase_rad,
+        counters: &counters,
+        journal_guess: &guess,
     };
 
     let mut times: Vec<f64> = vec![start, options.t_end_s, window.0, window.1];

@@ -5,6 +5,7 @@ use mrsfd_core::error::MrsfdError;
 use mrsfd_core::integrate::Method;
 use mrsfd_core::linear::critical_speeds as core_critical_speeds;
 use mrsfd_core::model::{Damper, FilmModel, Model, MrFluid, Rotor};
+use mrsfd_core::objective::{evaluate_batch as core_evaluate_batch, DesignPoint, RampTemplate};
 use mrsfd_core::schedule::{CurrentSchedule, SpeedSchedule};
 use mrsfd_core::simulate::{simulate as core_simulate, Initial, SimulationOptions};
 use mrsfd_core::{Film, FilmQuadrature};
@@ -537,6 +538,103 @@ fn simulate<'py>(
     Ok(out)
 }
 
+/// Status codes of batch points (a failure inside a batch is a value, not an exception).
+fn status_of(e: &MrsfdError) -> i64 {
+    match e {
+        MrsfdError::InvalidInput { .. } => 1,
+        MrsfdError::Contact { .. } => 2,
+        _ => 3,
+    }
+}
+
+#[pyfunction]
+#[pyo3(signature = (model, speed, ramp, start_s, duration_s, psi_deg, options=None))]
+#[allow(clippy::too_many_arguments)] // mirrors the Python call: one argument per array
+fn evaluate_batch<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    speed: &Bound<'py, PyAny>,
+    ramp: (f64, f64),
+    start_s: numpy::PyReadonlyArray1<'py, f64>,
+    duration_s: numpy::PyReadonlyArray1<'py, f64>,
+    psi_deg: numpy::PyReadonlyArray1<'py, f64>,
+    options: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (m, s, o) = (
+        model_from(model)?,
+        speed_from(speed)?,
+        options_from(options)?,
+    );
+    let (t, dt, psi) = (
+        start_s.as_slice()?,
+        duration_s.as_slice()?,
+        psi_deg.as_slice()?,
+    );
+    if t.len() != dt.len() || t.len() != psi.len() {
+        return Err(invalid(
+            "points",
+            &format!(
+                "start_s, duration_s and psi_deg must have one length (got {}, {}, {})",
+                t.len(),
+                dt.len(),
+                psi.len()
+            ),
+        ));
+    }
+    let ramp = RampTemplate {
+        from_a: ramp.0,
+        to_a: ramp.1,
+    };
+    for (name, v) in [("ramp[0]", ramp.from_a), ("ramp[1]", ramp.to_a)] {
+        mrsfd_core::error::non_negative(name, v).map_err(to_py)?;
+    }
+    let points: Vec<DesignPoint> = (0..t.len())
+        .map(|i| DesignPoint {
+            start_s: t[i],
+            duration_s: dt[i],
+            unbalance_phase_rad: psi[i].to_radians(),
+        })
+        .collect();
+    let started = std::time::Instant::now();
+    let results = py.detach(|| core_evaluate_batch(&m, &s, ramp, &points, &o));
+    let wall = started.elapsed().as_secs_f64();
+    let n = results.len();
+    let (mut r, mut tm, mut rr, mut hf) = (
+        vec![f64::NAN; n],
+        vec![f64::NAN; n],
+        vec![f64::NAN; n],
+        vec![f64::NAN; n],
+    );
+    let (mut steps, mut status) = (vec![0u64; n], vec![0i64; n]);
+    let messages = PyList::empty(py);
+    for (i, res) in results.iter().enumerate() {
+        match res {
+            Ok(e) => {
+                r[i] = e.max_radial_window_m;
+                tm[i] = e.time_of_max_s;
+                rr[i] = e.max_radial_run_m;
+                hf[i] = e.min_film_thickness_m;
+                steps[i] = e.steps;
+                messages.append("")?;
+            }
+            Err(e) => {
+                status[i] = status_of(e);
+                messages.append(e.to_string())?;
+            }
+        }
+    }
+    let out = PyDict::new(py);
+    out.set_item("max_radial_displacement_m", r.into_pyarray(py))?;
+    out.set_item("time_of_max_s", tm.into_pyarray(py))?;
+    out.set_item("max_radial_displacement_run_m", rr.into_pyarray(py))?;
+    out.set_item("min_film_thickness_m", hf.into_pyarray(py))?;
+    out.set_item("steps", steps.into_pyarray(py))?;
+    out.set_item("status", status.into_pyarray(py))?;
+    out.set_item("message", messages)?;
+    out.set_item("wall_time_s", wall)?;
+    Ok(out)
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -557,6 +655,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(critical_speeds, m)?)?;
     m.add_function(wrap_pyfunction!(film_force, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate_batch, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
