@@ -101,11 +101,18 @@ impl FlowLaw for Newtonian {
     }
 }
 
+/// Terms of the Taylor series of the yielded integrals about the core border.
+const SERIES_TERMS: usize = 26;
+/// Below this offset v = u − 1 the series is used (0.2^26 < 1e-17); above it the closed
+/// forms, whose cancellation then costs at most three digits.
+const SERIES_LIMIT: f64 = 0.2;
+
 /// The bilinear oil of SPEC §4, ε = η/η_C.
 #[derive(Debug, Clone, Copy)]
 pub struct Biviscous {
     pub epsilon: f64,
-    gauss8: [(f64, f64); 8],
+    /// Coefficients of ∫₀^v (1+s) g g' ds and ∫₀^v g² ds in powers v^{k+1}.
+    series: [[f64; SERIES_TERMS]; 2],
 }
 
 /// η_C → ∞ (ε = 0): a rigid plug below the yield stress.
@@ -116,13 +123,48 @@ pub struct Bingham {
 
 impl Biviscous {
     pub fn new(epsilon: f64) -> Self {
-        let rule = GaussLegendre::new(8.try_into().unwrap());
-        let mut gauss8 = [(0.0, 0.0); 8];
-        for (slot, (x, w)) in gauss8.iter_mut().zip(rule.iter()) {
-            // Map [-1, 1] to [0, 1].
-            *slot = (0.5 * (x + 1.0), 0.5 * w);
+        const N: usize = SERIES_TERMS;
+        let eps = epsilon;
+        let mul = |a: &[f64; N], b: &[f64; N]| {
+            let mut c = [0.0; N];
+            for i in 0..N {
+                for j in 0..N - i {
+                    c[i + j] += a[i] * b[j];
+                }
+            }
+            c
+        };
+        // (1 + v)^{-2}, (1 + v)^{-3} and the polynomials of g and g' (written in v).
+        let mut inv2 = [0.0; N];
+        let mut inv3 = [0.0; N];
+        for k in 0..N {
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            inv2[k] = sign * (k + 1) as f64;
+            inv3[k] = sign * ((k + 1) * (k + 2)) as f64 / 2.0;
         }
-        Biviscous { epsilon, gauss8 }
+        let mut num_g = [0.0; N];
+        num_g[1] = 2.0 * eps;
+        num_g[2] = 3.0 + eps;
+        num_g[3] = 2.0;
+        let mut g = mul(&num_g, &inv2);
+        g[0] += 2.0 * eps;
+        let mut num_dg = [0.0; N];
+        num_dg[0] = 2.0 * eps;
+        num_dg[1] = 6.0;
+        num_dg[2] = 6.0;
+        num_dg[3] = 2.0;
+        let dg = mul(&num_dg, &inv3);
+        let mut one_plus = [0.0; N];
+        one_plus[0] = 1.0;
+        one_plus[1] = 1.0;
+        let f1 = mul(&one_plus, &mul(&g, &dg));
+        let f2 = mul(&g, &g);
+        let mut series = [[0.0; N]; 2];
+        for k in 0..N {
+            series[0][k] = f1[k] / (k + 1) as f64;
+            series[1][k] = f2[k] / (k + 1) as f64;
+        }
+        Biviscous { epsilon, series }
     }
 
     /// v = u_L − 1 ≥ 0 solving g(1 + v) − 2ε = d, i.e. the cubic
@@ -167,17 +209,12 @@ impl Biviscous {
     fn yielded_integrals(&self, v: f64) -> (f64, f64) {
         let eps = self.epsilon;
         let beta = 1.0 - eps;
-        if v <= 0.5 {
+        if v <= SERIES_LIMIT {
             // Written in v so that no term cancels near the core border.
-            let mut i1 = 0.0;
-            let mut i2 = 0.0;
-            for &(x, w) in &self.gauss8 {
-                let s = v * x;
-                let u = 1.0 + s;
-                let g = 2.0 * eps + s * (2.0 * eps + (3.0 + eps) * s + 2.0 * s * s) / (u * u);
-                let dg = 2.0 * (eps + s * (3.0 + s * (3.0 + s))) / (u * u * u);
-                i1 += w * u * g * dg;
-                i2 += w * g * g;
+            let (mut i1, mut i2) = (0.0, 0.0);
+            for k in (0..SERIES_TERMS).rev() {
+                i1 = i1 * v + self.series[0][k];
+                i2 = i2 * v + self.series[1][k];
             }
             (i1 * v, i2 * v)
         } else {
@@ -274,7 +311,8 @@ pub struct Film {
     yield_exponent: f64,
     law: FlowLawKind,
     quadrature: FilmQuadrature,
-    arc_rule: Vec<(f64, f64)>,
+    /// Unit-interval rules (node in [0, 1], weight) after 0, 1 and 2 cosine maps.
+    arc_rules: [Vec<(f64, f64)>; 3],
     edge_rule: Vec<(f64, f64)>,
 }
 
@@ -283,13 +321,6 @@ pub struct Film {
 enum ArcEnd {
     Trailing,
     Leading,
-}
-
-fn gauss_rule(n: usize) -> Vec<(f64, f64)> {
-    GaussLegendre::new(n.try_into().unwrap())
-        .iter()
-        .map(|(x, w)| (*x, *w))
-        .collect()
 }
 
 impl Film {
@@ -315,8 +346,8 @@ impl Film {
             yield_exponent: f.yield_stress_exponent,
             law,
             quadrature,
-            arc_rule: gauss_rule(quadrature.arc_points),
-            edge_rule: gauss_rule(quadrature.edge_points),
+            arc_rules: [0, 1, 2].map(|depth| unit_rule(quadrature.arc_points, depth)),
+            edge_rule: unit_rule(quadrature.edge_points, 0),
         }))
     }
 
@@ -480,12 +511,12 @@ impl Film {
         let theta_hi = FRAC_PI_2 - sigma_leading;
         if whole_arc_core || law.core_border().is_none() {
             // Smooth, or (Bingham) a square-root edge: one map at most.
-            let depth = u32::from(law.jumps_at_arc_ends());
-            cosine_mapped(&self.arc_rule, -FRAC_PI_2, FRAC_PI_2, depth, &mut add);
+            let depth = usize::from(law.jumps_at_arc_ends());
+            on_interval(&self.arc_rules[depth], -FRAC_PI_2, FRAC_PI_2, &mut add);
         } else {
-            cosine_mapped(&self.arc_rule, theta_lo, theta_hi, 2, &mut add);
-            plain(&self.edge_rule, -FRAC_PI_2, theta_lo, &mut add);
-            plain(&self.edge_rule, theta_hi, FRAC_PI_2, &mut add);
+            on_interval(&self.arc_rules[2], theta_lo, theta_hi, &mut add);
+            on_interval(&self.edge_rule, -FRAC_PI_2, theta_lo, &mut add);
+            on_interval(&self.edge_rule, theta_hi, FRAC_PI_2, &mut add);
         }
 
         let scale = -2.0 * self.radius;
@@ -581,33 +612,36 @@ impl Accumulator {
     }
 }
 
-/// Gauss–Legendre on [a, b] after `depth` nested maps θ = a + (b − a)(1 − cos πt)/2.
+/// Gauss–Legendre on [0, 1] after `depth` nested maps t ↦ (1 − cos πt)/2.
 /// One map turns (θ − a)^{k/2} end behaviour smooth (the Bingham plug edge); two
 /// also resolve the ε²-thin layer past the biviscous core border, where u − 1
 /// turns from linear to square-root growth (measured: 24 points give 3e-6 with
-/// one map and 1e-8 with two on the eccentric reference cases).
-fn cosine_mapped(rule: &[(f64, f64)], a: f64, b: f64, depth: u32, add: &mut impl FnMut(f64, f64)) {
-    let half = 0.5 * (b - a);
-    for &(x, w) in rule {
-        let mut t = 0.5 * (x + 1.0);
-        let mut jac = 0.5 * w;
-        for _ in 0..depth {
-            let (s, c) = (PI * t).sin_cos();
-            jac *= 0.5 * PI * s;
-            t = 0.5 * (1.0 - c);
-        }
-        add(a + (b - a) * t, jac * 2.0 * half);
-    }
+/// one map and 1e-8 with two on the eccentric reference cases). The maps do not
+/// depend on the segment, so they are applied once here.
+fn unit_rule(n: usize, depth: u32) -> Vec<(f64, f64)> {
+    GaussLegendre::new(n.try_into().unwrap())
+        .iter()
+        .map(|(x, w)| {
+            let mut t = 0.5 * (x + 1.0);
+            let mut jac = 0.5 * w;
+            for _ in 0..depth {
+                let (s, c) = (PI * t).sin_cos();
+                jac *= 0.5 * PI * s;
+                t = 0.5 * (1.0 - c);
+            }
+            (t, jac)
+        })
+        .collect()
 }
 
-/// Plain Gauss–Legendre on [a, b].
-fn plain(rule: &[(f64, f64)], a: f64, b: f64, add: &mut impl FnMut(f64, f64)) {
+/// A unit-interval rule on [a, b].
+#[inline]
+fn on_interval(rule: &[(f64, f64)], a: f64, b: f64, add: &mut impl FnMut(f64, f64)) {
     if b <= a {
         return;
     }
-    let half = 0.5 * (b - a);
-    let mid = 0.5 * (a + b);
-    for &(x, w) in rule {
-        add(mid + half * x, w * half);
+    let length = b - a;
+    for &(t, w) in rule {
+        add(a + length * t, w * length);
     }
 }
