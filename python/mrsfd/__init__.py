@@ -19,6 +19,7 @@ Units are SI everywhere and written in the names (``disc_mass_kg``, ``t_s``, ``r
 
 from __future__ import annotations
 
+from mrsfd.batch import evaluate_batch
 from mrsfd.config import Config, load_config, loads_config
 from mrsfd.errors import (
     ConfigError,
@@ -58,6 +59,7 @@ __all__ = [
     "InvalidInputError",
     "LinearCurrentRamp",
     "Method",
+    "evaluate_batch",
     "Model",
     "MrFluid",
     "MrsfdError",

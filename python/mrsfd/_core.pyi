@@ -80,6 +80,16 @@ class _SimulationDict(TypedDict):
     periodic_iterations: int
     wall_time_s: float
 
+class _BatchDict(TypedDict):
+    max_radial_displacement_m: _FloatArray
+    time_of_max_s: _FloatArray
+    max_radial_displacement_run_m: _FloatArray
+    min_film_thickness_m: _FloatArray
+    steps: npt.NDArray[np.uint64]
+    status: npt.NDArray[np.int64]
+    message: list[str]
+    wall_time_s: float
+
 class MrsfdError(Exception): ...
 class InvalidInputError(MrsfdError, ValueError): ...
 class ContactError(MrsfdError): ...
@@ -96,7 +106,7 @@ def film_force(
     current_a: float,
     position_m: tuple[float, float],
     velocity_m_s: tuple[float, float],
-    arc_points: int = 24,
+    arc_points: int = 40,
     edge_points: int = 4,
 ) -> _FilmForceDict: ...
 def simulate(
@@ -105,3 +115,13 @@ def simulate(
     current: dict[str, Any],
     options: dict[str, Any] | None = None,
 ) -> _SimulationDict: ...
+def evaluate_batch(
+    model: dict[str, dict[str, Any]],
+    speed: dict[str, Any],
+    ramp: tuple[float, float],
+    start_s: _FloatArray,
+    duration_s: _FloatArray,
+    psi_deg: _FloatArray,
+    options: dict[str, Any] | None = None,
+    run_to_end: bool = False,
+) -> _BatchDict: ...

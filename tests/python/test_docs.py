@@ -13,6 +13,7 @@ MODULES = [
     "mrsfd.linear",
     "mrsfd.config",
     "mrsfd.simulation",
+    "mrsfd.batch",
 ]
 
 

@@ -20,6 +20,7 @@ use crate::error::{MrsfdError, Result};
 use crate::model::{FilmModel, Model, VACUUM_PERMEABILITY};
 use gauss_quad::GaussLegendre;
 use std::f64::consts::{FRAC_PI_2, PI};
+use std::sync::Arc;
 
 /// Force of one damper on the journal and its Jacobian with respect to the
 /// journal velocity, `jacobian[i][j] = ∂F_i/∂v_j` (symmetric, negative semi-definite).
@@ -102,21 +103,94 @@ impl FlowLaw for Newtonian {
 }
 
 /// Terms of the Taylor series of the yielded integrals about the core border.
-const SERIES_TERMS: usize = 26;
-/// Below this offset v = u − 1 the series is used (0.2^26 < 1e-17); above it the closed
-/// forms, whose cancellation then costs at most three digits.
-const SERIES_LIMIT: f64 = 0.2;
+const SERIES_TERMS: usize = 40;
+/// Below this offset v = u − 1 the series is used (0.35^40 < 1e-18); above it the closed
+/// forms, whose cancellation then costs at most two digits.
+const SERIES_LIMIT: f64 = 0.35;
 
 /// The bilinear oil of SPEC §4, ε = η/η_C.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Biviscous {
     pub epsilon: f64,
     /// Coefficients of ∫₀^v (1+s) g g' ds and ∫₀^v g² ds in powers v^{k+1}.
     series: [[f64; SERIES_TERMS]; 2],
+    /// (r₁, r₂) tabulated over d = A − 2ε, shared by clones.
+    table: Arc<LoadTable>,
+}
+
+/// Octaves of d = A − 2ε covered by the table: 2^-110 (the core limit to 1e-26) to
+/// 2^41 (past it the Newtonian asymptote holds to 1e-12).
+const TABLE_MIN_EXPONENT: i32 = -110;
+const TABLE_MAX_EXPONENT: i32 = 41;
+/// Chebyshev coefficients per octave and ratio.
+const TABLE_DEGREE: usize = 20;
+
+/// r₁ and r₂ depend on A alone (for a given ε), so one table serves every angle, film
+/// thickness and current. Each octave of d = A − 2ε holds a Chebyshev series in the
+/// mantissa: the lookup is bit arithmetic and two Clenshaw sums, no root and no logarithm.
+/// (Measured: the exact cubic root and integrals were 58 % of a run-up at 1 A.)
+#[derive(Debug)]
+struct LoadTable {
+    coefficients: Vec<[[f64; TABLE_DEGREE]; 2]>,
+}
+
+impl LoadTable {
+    fn build(exact: impl Fn(f64) -> (f64, f64)) -> Self {
+        let n = TABLE_DEGREE;
+        let coefficients = (TABLE_MIN_EXPONENT..TABLE_MAX_EXPONENT)
+            .map(|e| {
+                let scale = 2f64.powi(e);
+                let mut values = [[0.0; TABLE_DEGREE]; 2];
+                for (j, (v1, v2)) in {
+                    let [a, b] = &mut values;
+                    a.iter_mut().zip(b.iter_mut())
+                }
+                .enumerate()
+                {
+                    let t = (PI * (j as f64 + 0.5) / n as f64).cos();
+                    (*v1, *v2) = exact(scale * 0.5 * (t + 3.0));
+                }
+                let mut c = [[0.0; TABLE_DEGREE]; 2];
+                for (cr, vr) in c.iter_mut().zip(values.iter()) {
+                    for (k, ck) in cr.iter_mut().enumerate() {
+                        let sum: f64 = (0..n)
+                            .map(|j| vr[j] * (PI * k as f64 * (j as f64 + 0.5) / n as f64).cos())
+                            .sum();
+                        *ck = sum * if k == 0 { 1.0 } else { 2.0 } / n as f64;
+                    }
+                }
+                c
+            })
+            .collect();
+        LoadTable { coefficients }
+    }
+
+    /// (r₁, r₂) at d, or None outside the tabulated octaves.
+    #[inline]
+    fn lookup(&self, d: f64) -> Option<(f64, f64)> {
+        let bits = d.to_bits();
+        let exponent = ((bits >> 52) & 0x7ff) as i32 - 1023;
+        if !(TABLE_MIN_EXPONENT..TABLE_MAX_EXPONENT).contains(&exponent) {
+            return None;
+        }
+        let mantissa = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+        let t = 2.0 * mantissa - 3.0;
+        let c = &self.coefficients[(exponent - TABLE_MIN_EXPONENT) as usize];
+        let clenshaw = |c: &[f64; TABLE_DEGREE]| {
+            let (mut b1, mut b2) = (0.0, 0.0);
+            for &ck in c[1..].iter().rev() {
+                let b0 = 2.0 * t * b1 - b2 + ck;
+                b2 = b1;
+                b1 = b0;
+            }
+            t * b1 - b2 + c[0]
+        };
+        Some((clenshaw(&c[0]), clenshaw(&c[1])))
+    }
 }
 
 /// η_C → ∞ (ε = 0): a rigid plug below the yield stress.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Bingham {
     inner: Biviscous,
 }
@@ -164,7 +238,18 @@ impl Biviscous {
             series[0][k] = f1[k] / (k + 1) as f64;
             series[1][k] = f2[k] / (k + 1) as f64;
         }
-        Biviscous { epsilon, series }
+        let mut law = Biviscous {
+            epsilon,
+            series,
+            table: Arc::new(LoadTable {
+                coefficients: Vec::new(),
+            }),
+        };
+        let exact = law.clone();
+        law.table = Arc::new(LoadTable::build(|d| {
+            exact.exact_load_ratios(2.0 * epsilon + d)
+        }));
+        law
     }
 
     /// v = u_L − 1 ≥ 0 solving g(1 + v) − 2ε = d, i.e. the cubic
@@ -235,8 +320,9 @@ impl Biviscous {
     }
 }
 
-impl FlowLaw for Biviscous {
-    fn load_ratios(&self, a: f64) -> (f64, f64) {
+impl Biviscous {
+    /// (r₁, r₂) from the root of the cubic and the integrals, without the table.
+    pub fn exact_load_ratios(&self, a: f64) -> (f64, f64) {
         let eps = self.epsilon;
         let a_core = 2.0 * eps;
         if a <= a_core {
@@ -252,6 +338,19 @@ impl FlowLaw for Biviscous {
         let core = (4.0 / 3.0) * eps * eps;
         let a3 = a * a * a;
         (6.0 * (core + i1) / a3, 6.0 * (core + i2) / a3)
+    }
+}
+
+impl FlowLaw for Biviscous {
+    #[inline]
+    fn load_ratios(&self, a: f64) -> (f64, f64) {
+        let d = a - 2.0 * self.epsilon;
+        if d > 0.0 {
+            if let Some(r) = self.table.lookup(d) {
+                return r;
+            }
+        }
+        self.exact_load_ratios(a)
     }
     fn core_border(&self) -> Option<f64> {
         Some(2.0 * self.epsilon)
@@ -291,7 +390,7 @@ impl FlowLaw for Bingham {
 }
 
 /// The flow law chosen by the model (static dispatch inside the quadrature loop).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub enum FlowLawKind {
     Newtonian(Newtonian),
     Biviscous(Biviscous),
@@ -362,7 +461,7 @@ impl Film {
     /// Knee shear stress τ_C at film thickness h and current I (SPEC §4).
     pub fn knee_stress(&self, current: f64, h: f64) -> f64 {
         let tau_y = self.yield_scale * (current.abs() / h).powf(self.yield_exponent);
-        match self.law {
+        match &self.law {
             FlowLawKind::Biviscous(b) => tau_y / (1.0 - b.epsilon),
             _ => tau_y,
         }
@@ -405,13 +504,13 @@ impl Film {
             });
         }
         let tau_c0 = self.knee_stress(current, 1.0);
-        match self.law {
+        match &self.law {
             FlowLawKind::Biviscous(_) | FlowLawKind::Bingham(_) if tau_c0 == 0.0 => {
                 self.arc_force(&Newtonian, 0.0, position, velocity)
             }
-            FlowLawKind::Newtonian(l) => self.arc_force(&l, 0.0, position, velocity),
-            FlowLawKind::Biviscous(l) => self.arc_force(&l, tau_c0, position, velocity),
-            FlowLawKind::Bingham(l) => self.arc_force(&l, tau_c0, position, velocity),
+            FlowLawKind::Newtonian(l) => self.arc_force(l, 0.0, position, velocity),
+            FlowLawKind::Biviscous(l) => self.arc_force(l, tau_c0, position, velocity),
+            FlowLawKind::Bingham(l) => self.arc_force(l, tau_c0, position, velocity),
         }
     }
 

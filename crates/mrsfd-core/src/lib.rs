@@ -8,6 +8,7 @@ pub mod integrate;
 pub mod linear;
 pub mod model;
 pub mod objective;
+pub mod optimize;
 pub mod periodic;
 pub mod schedule;
 pub mod simulate;

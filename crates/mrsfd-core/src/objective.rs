@@ -76,6 +76,9 @@ impl From<&Simulation> for Evaluation {
 
 /// Evaluate R at every point, in parallel (rayon), in input order.
 ///
+/// R needs only the objective window, so unless `run_to_end` each run stops at the
+/// window's end (the article's window is [t₀, t₀ + t_a]: 1 s of the 2.8 s run).
+///
 /// Points that share ψ and the settled state before the start share one shooting
 /// solve: the settled orbit does not depend on T or ΔT as long as the ramp starts
 /// after it (measured: the shooting is ~10 % of a run at 1 A).
@@ -85,9 +88,19 @@ pub fn evaluate_batch(
     ramp: RampTemplate,
     points: &[DesignPoint],
     options: &SimulationOptions,
+    run_to_end: bool,
 ) -> Vec<Result<Evaluation>> {
+    let window_end = options
+        .window_s
+        .map(|w| w.1)
+        .or_else(|| speed.ramp_interval().map(|w| w.1));
+    let t_end_s = match window_end {
+        Some(end) if !run_to_end => options.t_end_s.min(end),
+        _ => options.t_end_s,
+    };
     let options = SimulationOptions {
         record: false,
+        t_end_s,
         ..options.clone()
     };
     let run = |p: &DesignPoint, initial: Initial| -> Result<Simulation> {

@@ -76,7 +76,11 @@ fn shoot(
     let active = if segment.dynamics.is_rigid() { 4 } else { 6 };
     let t_a = t_start - period;
     let warm = shooting.warm_up_periods as f64 * period;
-    let mut x = flow(x_static, t_a - warm, t_a)?;
+    let mut x = if warm > 0.0 {
+        flow(x_static, t_a - warm, t_a)?
+    } else {
+        x_static
+    };
     let norm = |r: &[f64; 6]| {
         r.iter()
             .zip(scale.iter())

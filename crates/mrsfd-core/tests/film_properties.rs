@@ -184,3 +184,23 @@ fn journal_at_the_ring_is_a_contact_error() {
     let err = film.force(1.0, [1e-3, 0.0], [0.01, 0.0]).unwrap_err();
     assert!(err.to_string().contains("touches the damper ring"), "{err}");
 }
+
+/// The tabulated load ratios equal the exact ones (root of the cubic + closed-form
+/// integrals) across the whole range of A, for the article's oil and the Bingham limit.
+#[test]
+fn tabulated_load_ratios_match_the_exact_ones() {
+    for eps in [0.1 / 3000.0, 0.1 / 300.0, 0.0] {
+        let law = Biviscous::new(eps);
+        let mut worst: f64 = 0.0;
+        for i in 0..20_000 {
+            // Log-uniform d = A − 2ε from 1e-32 to 1e13 (beyond both ends of the table).
+            let d = 10f64.powf(-32.0 + 45.0 * (i as f64 + 0.37) / 20_000.0);
+            let a = 2.0 * eps + d;
+            let (t1, t2) = law.load_ratios(a);
+            let (e1, e2) = law.exact_load_ratios(a);
+            worst = worst.max((t1 / e1 - 1.0).abs()).max((t2 / e2 - 1.0).abs());
+        }
+        // The exact ratios are themselves good to ~1e-12 (the closed forms lose two digits).
+        assert!(worst < 2e-12, "ε = {eps}: worst relative error {worst:e}");
+    }
+}

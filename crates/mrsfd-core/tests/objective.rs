@@ -42,6 +42,7 @@ fn batch(threads: usize) -> Vec<Result<objective::Evaluation>> {
             RampTemplate::drop(),
             &points(),
             &SimulationOptions::default(),
+            false,
         )
     })
 }

@@ -437,7 +437,7 @@ fn critical_speeds<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (model, current_a, position_m, velocity_m_s, arc_points=24, edge_points=4))]
+#[pyo3(signature = (model, current_a, position_m, velocity_m_s, arc_points=40, edge_points=4))]
 fn film_force<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
@@ -548,7 +548,7 @@ fn status_of(e: &MrsfdError) -> i64 {
 }
 
 #[pyfunction]
-#[pyo3(signature = (model, speed, ramp, start_s, duration_s, psi_deg, options=None))]
+#[pyo3(signature = (model, speed, ramp, start_s, duration_s, psi_deg, options=None, run_to_end=false))]
 #[allow(clippy::too_many_arguments)] // mirrors the Python call: one argument per array
 fn evaluate_batch<'py>(
     py: Python<'py>,
@@ -559,6 +559,7 @@ fn evaluate_batch<'py>(
     duration_s: numpy::PyReadonlyArray1<'py, f64>,
     psi_deg: numpy::PyReadonlyArray1<'py, f64>,
     options: Option<&Bound<'py, PyAny>>,
+    run_to_end: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (m, s, o) = (
         model_from(model)?,
@@ -596,7 +597,7 @@ fn evaluate_batch<'py>(
         })
         .collect();
     let started = std::time::Instant::now();
-    let results = py.detach(|| core_evaluate_batch(&m, &s, ramp, &points, &o));
+    let results = py.detach(|| core_evaluate_batch(&m, &s, ramp, &points, &o, run_to_end));
     let wall = started.elapsed().as_secs_f64();
     let n = results.len();
     let (mut r, mut tm, mut rr, mut hf) = (

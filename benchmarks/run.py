@@ -1,0 +1,148 @@
+"""End-to-end benchmarks of mrsfd, with the plain SciPy baseline run beside it.
+
+    python benchmarks/run.py            # the table (about a minute)
+    python benchmarks/run.py --quick    # fewer repeats, shorter SciPy span
+
+Every mrsfd figure is the best of a few repeats on one core (the batch rows say how many
+threads). The SciPy ``solve_ivp`` baseline (benchmarks/scipy_baseline.py, the same model written
+plainly) is far too slow for a whole run-up, so it runs a short span from the same settled state
+and its time is extrapolated per simulated second; the table says so.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import mrsfd
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+
+def best_of(repeats: int, fn):
+    best, out = np.inf, None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - start)
+    return best, out
+
+
+def run_case(name, repeats, **kwargs):
+    wall, result = best_of(repeats, lambda: mrsfd.simulate(record=False, **kwargs))
+    s = result.summary()
+    span = s["t_end_s"] - s["start_time_s"]
+    return {
+        "case": name,
+        "wall_s": wall,
+        "simulated_s": span,
+        "steps": s["steps"],
+        "rhs": s["rhs_evaluations"],
+        "film": s["film_force_evaluations"],
+        "R_um": s["max_radial_displacement_um"],
+    }
+
+
+def batch_in_subprocess(threads: int, points: int) -> dict:
+    code = (
+        "import json, time, numpy as np, mrsfd\n"
+        f"T = np.linspace(10.4, 10.8, {points}); dT = np.full({points}, 0.5)\n"
+        "psi = np.resize([0, 60, 120, 180, 240, 300], T.size).astype(float)\n"
+        "t = time.perf_counter()\n"
+        "table = mrsfd.evaluate_batch(start_s=T, duration_s=dT, unbalance_phase_deg=psi)\n"
+        "print(json.dumps({'wall_s': time.perf_counter() - t, 'ok': int((table.status == 0).sum()),"
+        " 'steps': int(table.steps.sum())}))\n"
+    )
+    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    return json.loads(out.stdout)
+
+
+def scipy_case(span: float, current: float) -> dict:
+    import scipy_baseline
+
+    # Start from mrsfd's settled orbit at t0, so both integrate the same trajectory.
+    settled = mrsfd.simulate(
+        current=mrsfd.ConstantCurrent(current), t_end_s=10.2 + 1e-3, record=False
+    )
+    x0 = np.asarray(settled.initial_state)
+    t0 = settled.start_time_s
+    start = time.perf_counter()
+    base = scipy_baseline.simulate((t0, t0 + span), x0=x0, psi_deg=240.0, current=current)
+    wall = time.perf_counter() - start
+    return {"wall_s": wall, "span_s": span, "rhs": base.n_rhs, "film": base.n_film}
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--scipy-span", type=float, default=None, help="simulated s for SciPy")
+    args = ap.parse_args(argv)
+    repeats = 2 if args.quick else 5
+    span = args.scipy_span or (0.01 if args.quick else 0.03)
+
+    rows = [
+        run_case(
+            "objective R(10.5, 0.6), psi 240, window only",
+            repeats,
+            current=mrsfd.LinearCurrentRamp.drop(10.5, 0.6),
+            t_end_s=11.2,
+        ),
+        run_case(
+            "run-up to 13 s, drop (10.5, 0.6)",
+            repeats,
+            current=mrsfd.LinearCurrentRamp.drop(10.5, 0.6),
+        ),
+        run_case("run-up to 13 s, constant 1 A", repeats, current=mrsfd.ConstantCurrent(1.0)),
+        run_case("run-up to 13 s, constant 0 A", repeats, current=mrsfd.ConstantCurrent(0.0)),
+    ]
+    baseline = {c: scipy_case(span, c) for c in (1.0, 0.0)}
+
+    print(f"mrsfd on {os.cpu_count()} cores (mrsfd rows: one core)")
+    header = (
+        f"{'case':48s} {'wall':>9s} {'steps':>7s} {'rhs':>7s} {'film':>8s}"
+        f" {'R um':>9s} {'vs SciPy':>9s}"
+    )
+    print(header)
+    print("-" * len(header))
+    for row in rows:
+        current = 0.0 if "0 A" in row["case"] else 1.0
+        b = baseline[current]
+        scipy_per_s = b["wall_s"] / b["span_s"]
+        ratio = scipy_per_s * row["simulated_s"] / row["wall_s"]
+        print(
+            f"{row['case']:48s} {row['wall_s'] * 1e3:7.1f}ms {row['steps']:7d} {row['rhs']:7d}"
+            f" {row['film']:8d} {row['R_um']:9.3f} {ratio:8.0f}x"
+        )
+    for current, b in baseline.items():
+        label = f"SciPy solve_ivp LSODA, {current:g} A, {b['span_s']:g} s span"
+        print(
+            f"{label:48s}"
+            f" {b['wall_s'] * 1e3:7.0f}ms {'':7s} {b['rhs']:7d} {b['film']:8d}"
+            f"   -> {b['wall_s'] / b['span_s']:.1f} s per simulated s (extrapolated)"
+        )
+    points = 12 if args.quick else 24
+    one = batch_in_subprocess(1, points)
+    two = batch_in_subprocess(2, points)
+    print(
+        f"batch of {points} (T, dT, psi) points: 1 thread {one['wall_s']:.2f} s "
+        f"({points / one['wall_s']:.1f} points/s), 2 threads {two['wall_s']:.2f} s "
+        f"({points / two['wall_s']:.1f} points/s), speed-up {one['wall_s'] / two['wall_s']:.2f}"
+    )
+    print(
+        "Ratios compare wall time for the same simulated span; the SciPy time is extrapolated "
+        "from its short span (it starts from the same settled state)."
+    )
+
+
+if __name__ == "__main__":
+    main()
