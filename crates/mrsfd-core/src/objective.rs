@@ -161,3 +161,91 @@ pub fn evaluate_batch(
         })
         .collect()
 }
+
+/// R(T, ΔT) for one rotor, speed profile, ramp and phase: the objective the optimizers see.
+///
+/// The settled orbit before the ramp is the same for every (T, ΔT) with T after the start
+/// of the speed ramp, so it is solved once here; each run stops at the window's end.
+pub struct RunUpObjective<'a> {
+    model: &'a Model,
+    speed: &'a SpeedSchedule,
+    ramp: RampTemplate,
+    options: SimulationOptions,
+    settled: Option<(f64, [f64; 6])>,
+}
+
+impl<'a> RunUpObjective<'a> {
+    pub fn new(
+        model: &'a Model,
+        speed: &'a SpeedSchedule,
+        ramp: RampTemplate,
+        options: &SimulationOptions,
+    ) -> Result<Self> {
+        model.validate()?;
+        speed.validate()?;
+        options.validate()?;
+        let window_end = options
+            .window_s
+            .map(|w| w.1)
+            .or_else(|| speed.ramp_interval().map(|w| w.1));
+        let options = SimulationOptions {
+            record: false,
+            t_end_s: window_end.map_or(options.t_end_s, |e| options.t_end_s.min(e)),
+            ..options.clone()
+        };
+        let mut objective = RunUpObjective {
+            model,
+            speed,
+            ramp,
+            options,
+            settled: None,
+        };
+        if let (Initial::Periodic, None, Some((t0, t1))) = (
+            objective.options.initial,
+            objective.options.start_time_s,
+            speed.ramp_interval(),
+        ) {
+            if objective.options.window_s.is_none_or(|(a, _)| a >= t0) {
+                let probe = ramp.schedule(0.5 * (t0 + t1), 0.0);
+                let x = settled_start(model, speed, &probe, &objective.options)?;
+                objective.settled = Some((t0, x));
+            }
+        }
+        Ok(objective)
+    }
+
+    /// The full run at (T, ΔT), with what a batch keeps of it.
+    pub fn run(&self, start_s: f64, duration_s: f64) -> Result<Simulation> {
+        if !(duration_s >= 0.0 && duration_s.is_finite() && start_s.is_finite()) {
+            return Err(MrsfdError::invalid(
+                "ramp.duration_s",
+                duration_s,
+                "a finite number ≥ 0",
+            ));
+        }
+        let initial = match self.settled {
+            Some((t0, x)) if start_s > t0 => Initial::State(x),
+            _ => self.options.initial,
+        };
+        let o = SimulationOptions {
+            initial,
+            ..self.options.clone()
+        };
+        simulate(
+            self.model,
+            self.speed,
+            &self.ramp.schedule(start_s, duration_s),
+            &o,
+        )
+    }
+}
+
+impl crate::optimize::Objective for RunUpObjective<'_> {
+    fn dimension(&self) -> usize {
+        2
+    }
+
+    fn evaluate(&self, x: &[f64]) -> Result<f64> {
+        Ok(self.run(x[0], x[1])?.max_radial_window.value)
+    }
+}

@@ -8,7 +8,9 @@ use crate::film::FilmQuadrature;
 use crate::integrate::{Carry, Segment, SolverStats, StepControl, StepView};
 use crate::model::{FilmModel, Model};
 use crate::periodic::{settled_state, Shooting};
-use crate::schedule::{piece_index, CurrentPiece, CurrentSchedule, SpeedPiece, SpeedSchedule};
+use crate::schedule::{
+    piece_index, speed_at, CurrentPiece, CurrentSchedule, SpeedPiece, SpeedSchedule,
+};
 use std::cell::Cell;
 
 /// How the run begins.
@@ -488,4 +490,99 @@ pub fn simulate(
         },
         stats,
     })
+}
+
+/// The first time ≥ `after_s` at which the disc, on its settled orbit under the constant
+/// speed and current in force at `after_s`, passes closest to `point` (y, z), and that
+/// distance (SPEC §7, step (i): start the acceleration when the disc passes the recorded
+/// position). The crossing is located on the dense output, not at a sample.
+pub fn passage_time(
+    model: &Model,
+    speed: &SpeedSchedule,
+    current: &CurrentSchedule,
+    options: &SimulationOptions,
+    point: [f64; 2],
+    after_s: f64,
+) -> Result<(f64, f64)> {
+    finite("point_m[0]", point[0])?;
+    finite("point_m[1]", point[1])?;
+    finite("after_s", after_s)?;
+    let omega = speed_at(&speed.pieces(), after_s).speed;
+    let period = 2.0 * std::f64::consts::PI / omega;
+    let o = SimulationOptions {
+        initial: Initial::Periodic,
+        start_time_s: Some(after_s),
+        t_end_s: after_s + period,
+        window_s: None,
+        record: false,
+        ..options.clone()
+    };
+    let setup = setup(model, speed, current, &o)?;
+    let counters = Counters::default();
+    let guess = Cell::new([0.0, 0.0]);
+    let mut stats = RunStats::default();
+    let x0 = start_state(&setup, &o, &counters, &guess, &mut stats)?;
+    let pieces = |t: f64| {
+        (
+            setup.speed_pieces[piece_index(&setup.speed_pieces, |p| p.start, t)],
+            setup.current_pieces[piece_index(&setup.current_pieces, |p| p.start, t)],
+        )
+    };
+    let (sp, cp) = pieces(after_s + 0.5 * period);
+    if !sp.is_constant()
+        || !cp.is_constant()
+        || setup
+            .breakpoints
+            .iter()
+            .any(|&b| b > after_s && b < after_s + period)
+    {
+        return Err(MrsfdError::invalid(
+            "after_s",
+            after_s,
+            "a time from which speed and current stay constant for one revolution",
+        ));
+    }
+    let segment = Segment {
+        dynamics: &setup.dynamics,
+        speed: sp,
+        current: cp,
+        unbalance_phase: o.unbalance_phase_rad,
+        counters: &counters,
+        journal_guess: &guess,
+    };
+    // g = (r − p)·v: half the rate of the squared distance; a closest pass is where it rises through 0.
+    let gap = |x: &[f64; 6]| {
+        (
+            (x[0] - point[0]).hypot(x[1] - point[1]),
+            (x[0] - point[0]) * x[2] + (x[1] - point[1]) * x[3],
+        )
+    };
+    let mut best = (gap(&x0).0, after_s);
+    let mut x_prev = x0;
+    let mut carry = Carry {
+        step_size: period / 100.0,
+        stats: stats.solver,
+    };
+    segment.integrate(
+        &o.control,
+        (after_s, after_s + period),
+        x0,
+        &mut carry,
+        &mut |view| {
+            let xb = (view.state_at)(view.t);
+            let (ga, gb) = (gap(&x_prev).1, gap(&xb).1);
+            if ga < 0.0 && gb >= 0.0 {
+                let t = falling_zero(view.t_prev, view.t, -ga, -gb, |t| {
+                    -gap(&(view.state_at)(t)).1
+                });
+                let d = gap(&(view.state_at)(t)).0;
+                if d < best.0 {
+                    best = (d, t);
+                }
+            }
+            x_prev = xb;
+            Ok(())
+        },
+    )?;
+    Ok((best.1, best.0))
 }

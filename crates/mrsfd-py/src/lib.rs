@@ -5,14 +5,23 @@ use mrsfd_core::error::MrsfdError;
 use mrsfd_core::integrate::Method;
 use mrsfd_core::linear::critical_speeds as core_critical_speeds;
 use mrsfd_core::model::{Damper, FilmModel, Model, MrFluid, Rotor};
-use mrsfd_core::objective::{evaluate_batch as core_evaluate_batch, DesignPoint, RampTemplate};
+use mrsfd_core::objective::{
+    evaluate_batch as core_evaluate_batch, DesignPoint, RampTemplate, RunUpObjective,
+};
+use mrsfd_core::optimize::{
+    Bounds, Evaluation as OptEvaluation, EvolutionMethod, EvolutionOptions, EvolutionStep,
+    Executor, NelderMead, NelderMeadOptions, Status as OptStatus,
+};
 use mrsfd_core::schedule::{CurrentSchedule, SpeedSchedule};
+use mrsfd_core::simulate::passage_time as core_passage_time;
 use mrsfd_core::simulate::{simulate as core_simulate, Initial, SimulationOptions};
 use mrsfd_core::{Film, FilmQuadrature};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyList, PyTuple, PyType};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// The exception classes: MrsfdError, InvalidInputError (also a ValueError),
 /// ContactError, SolverError. Built with `type()` because a class with two bases
@@ -636,6 +645,234 @@ fn evaluate_batch<'py>(
     Ok(out)
 }
 
+fn point<'py>(py: Python<'py>, e: &OptEvaluation) -> PyResult<Bound<'py, PyList>> {
+    PyList::new(py, [e.x[0], e.x[1], e.value])
+}
+
+fn status_name(e: &OptEvaluation) -> String {
+    match &e.status {
+        OptStatus::Ok => "ok".into(),
+        OptStatus::OutOfBounds => "out of bounds".into(),
+        OptStatus::Failed(err) => format!("failed: {err}"),
+    }
+}
+
+/// Run one optimizer on R(T, ΔT) for one phase; returns the plain-data record.
+#[allow(clippy::too_many_arguments)] // private helper of `optimize`
+fn optimize_one<'py>(
+    py: Python<'py>,
+    objective: &RunUpObjective<'_>,
+    method: &str,
+    start: [f64; 2],
+    edges: [f64; 2],
+    accuracy: f64,
+    max_evaluations: usize,
+    bounds: Bounds,
+) -> PyResult<Bound<'py, PyDict>> {
+    let cancel = Arc::new(AtomicBool::new(false));
+    // Ctrl-C: checked between iterations; the search then returns its best so far.
+    let watch = |flag: &Arc<AtomicBool>| {
+        if Python::attach(|py| py.check_signals()).is_err() {
+            flag.store(true, Ordering::Relaxed);
+        }
+    };
+    let out = PyDict::new(py);
+    let iterations = PyList::empty(py);
+    let started = std::time::Instant::now();
+    let (best, uncertainty, evaluations, cache_hits, termination, history) = match method {
+        "evolution" => {
+            let solver = EvolutionMethod::new(EvolutionOptions {
+                start: start.to_vec(),
+                edges: edges.to_vec(),
+                accuracy,
+            })
+            .map_err(to_py)?;
+            let flag = cancel.clone();
+            let r = py
+                .detach(|| {
+                    Executor::new(objective, solver)
+                        .bounds(bounds)
+                        .max_evaluations(max_evaluations)
+                        .cancel(cancel.clone())
+                        .observer(move |_| watch(&flag))
+                        .run()
+                })
+                .map_err(to_py)?;
+            for it in &r.iterations {
+                let d = PyDict::new(py);
+                d.set_item("centre", point(py, &it.centre)?)?;
+                let corners = PyList::empty(py);
+                for c in &it.corners {
+                    corners.append(point(py, c)?)?;
+                }
+                d.set_item("corners", corners)?;
+                d.set_item("edge_s", it.edges.clone())?;
+                d.set_item(
+                    "step",
+                    match it.step {
+                        EvolutionStep::Moved { .. } => "moved",
+                        EvolutionStep::Halved => "halved",
+                        EvolutionStep::Converged => "converged",
+                    },
+                )?;
+                iterations.append(d)?;
+            }
+            (
+                r.best,
+                r.uncertainty,
+                r.evaluations,
+                r.cache_hits,
+                r.termination,
+                r.history,
+            )
+        }
+        "nelder-mead" => {
+            let solver = NelderMead::new(NelderMeadOptions {
+                start: start.to_vec(),
+                edges: edges.to_vec(),
+                accuracy,
+                value_tolerance: f64::INFINITY,
+            })
+            .map_err(to_py)?;
+            let flag = cancel.clone();
+            let r = py
+                .detach(|| {
+                    Executor::new(objective, solver)
+                        .bounds(bounds)
+                        .max_evaluations(max_evaluations)
+                        .cancel(cancel.clone())
+                        .observer(move |_| watch(&flag))
+                        .run()
+                })
+                .map_err(to_py)?;
+            for it in &r.iterations {
+                let d = PyDict::new(py);
+                d.set_item("operation", format!("{:?}", it.operation).to_lowercase())?;
+                let simplex = PyList::empty(py);
+                for v in &it.simplex {
+                    simplex.append(point(py, v)?)?;
+                }
+                d.set_item("simplex", simplex)?;
+                iterations.append(d)?;
+            }
+            (
+                r.best,
+                r.uncertainty,
+                r.evaluations,
+                r.cache_hits,
+                r.termination,
+                r.history,
+            )
+        }
+        other => {
+            return Err(invalid(
+                "optimize.method",
+                &format!("{other:?} (allowed: \"evolution\", \"nelder-mead\")"),
+            ))
+        }
+    };
+    let best = best.ok_or_else(|| raise(3, "no point could be evaluated".into()))?;
+    out.set_item("T_s", best.x[0])?;
+    out.set_item("dT_s", best.x[1])?;
+    out.set_item("R_m", best.value)?;
+    out.set_item("best_status", status_name(&best))?;
+    out.set_item("uncertainty_s", uncertainty)?;
+    out.set_item("evaluations", evaluations)?;
+    out.set_item("cache_hits", cache_hits)?;
+    out.set_item("termination", termination.to_string())?;
+    out.set_item("iterations", iterations)?;
+    let hist = PyList::empty(py);
+    for e in &history {
+        let row = PyList::new(py, [e.x[0], e.x[1], e.value])?;
+        row.append(status_name(e))?;
+        hist.append(row)?;
+    }
+    out.set_item("history", hist)?;
+    out.set_item("wall_time_s", started.elapsed().as_secs_f64())?;
+    Ok(out)
+}
+
+#[pyfunction]
+#[pyo3(signature = (model, speed, ramp, psi_deg, method="evolution", start=(10.7, 0.4), edges=(0.4, 0.4), accuracy=0.025, options=None, max_evaluations=2000, bounds=None))]
+#[allow(clippy::too_many_arguments)] // mirrors the keyword arguments of mrsfd.optimize
+fn optimize<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    speed: &Bound<'py, PyAny>,
+    ramp: (f64, f64),
+    psi_deg: f64,
+    method: &str,
+    start: (f64, f64),
+    edges: (f64, f64),
+    accuracy: f64,
+    options: Option<&Bound<'py, PyAny>>,
+    max_evaluations: usize,
+    bounds: Option<((f64, f64), (f64, f64))>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (m, s, mut o) = (
+        model_from(model)?,
+        speed_from(speed)?,
+        options_from(options)?,
+    );
+    // Default design box: the ramp starts within one window length before the window and
+    // lasts at most two window lengths (an earlier start means integrating from there).
+    let (w0, w1) = o
+        .window_s
+        .or_else(|| s.ramp_interval())
+        .unwrap_or((o.start_time_s.unwrap_or(0.0), o.t_end_s));
+    let ((t_lo, dt_lo), (t_hi, dt_hi)) =
+        bounds.unwrap_or(((w0 - (w1 - w0), 0.0), (w1, 2.0 * (w1 - w0))));
+    let bounds = Bounds::new(vec![t_lo, dt_lo.max(0.0)], vec![t_hi, dt_hi]).map_err(to_py)?;
+    mrsfd_core::error::finite("psi_deg", psi_deg).map_err(to_py)?;
+    o.unbalance_phase_rad = psi_deg.to_radians();
+    let ramp = RampTemplate {
+        from_a: ramp.0,
+        to_a: ramp.1,
+    };
+    let objective = py
+        .detach(|| RunUpObjective::new(&m, &s, ramp, &o))
+        .map_err(to_py)?;
+    let out = optimize_one(
+        py,
+        &objective,
+        method,
+        [start.0, start.1],
+        [edges.0, edges.1],
+        accuracy,
+        max_evaluations,
+        bounds,
+    )?;
+    out.set_item("bounds", ((t_lo, dt_lo.max(0.0)), (t_hi, dt_hi)))?;
+    out.set_item("psi_deg", psi_deg)?;
+    Ok(out)
+}
+
+/// Start of the acceleration for the phase-independent procedure (SPEC §7): the first time
+/// ≥ `after_s` at which the disc, on its settled orbit at the initial speed, passes `point_m`.
+#[pyfunction]
+#[pyo3(signature = (model, speed, current, psi_deg, point_m, after_s, options=None))]
+#[allow(clippy::too_many_arguments)] // mirrors the Python call
+fn passage_time(
+    py: Python<'_>,
+    model: &Bound<'_, PyAny>,
+    speed: &Bound<'_, PyAny>,
+    current: &Bound<'_, PyAny>,
+    psi_deg: f64,
+    point_m: (f64, f64),
+    after_s: f64,
+    options: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(f64, f64)> {
+    let (m, s, c, mut o) = (
+        model_from(model)?,
+        speed_from(speed)?,
+        current_from(current)?,
+        options_from(options)?,
+    );
+    o.unbalance_phase_rad = psi_deg.to_radians();
+    py.detach(|| core_passage_time(&m, &s, &c, &o, [point_m.0, point_m.1], after_s))
+        .map_err(to_py)
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -657,6 +894,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(film_force, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(optimize, m)?)?;
+    m.add_function(wrap_pyfunction!(passage_time, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
