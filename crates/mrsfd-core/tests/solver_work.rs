@@ -1,0 +1,68 @@
+//! Pinned solver work (STYLE: pin the cost of a computation in a test, time it only in
+//! benchmarks). A change that makes the integrator or the journal solve do more work fails
+//! here; when a change legitimately lowers the counts, lower the snapshot with it.
+//! Regenerate: `cargo run --release --example run_up -- bdf <current> 1e-8 40`.
+
+use mrsfd_core::*;
+
+struct Snapshot {
+    current: CurrentSchedule,
+    steps: u64,
+    rhs: u64,
+    film: u64,
+}
+
+#[test]
+fn solver_work_stays_within_the_snapshot() {
+    let drop = |t: f64, dt: f64| CurrentSchedule::LinearRamp {
+        from_a: 1.0,
+        to_a: 0.0,
+        start_s: t,
+        duration_s: dt,
+    };
+    let cases = [
+        Snapshot {
+            current: CurrentSchedule::Constant { current_a: 1.0 },
+            steps: 11678,
+            rhs: 15287,
+            film: 78249,
+        },
+        Snapshot {
+            current: CurrentSchedule::Constant { current_a: 0.0 },
+            steps: 13497,
+            rhs: 18144,
+            film: 57034,
+        },
+        Snapshot {
+            current: drop(10.5, 0.6),
+            steps: 9672,
+            rhs: 12251,
+            film: 39429,
+        },
+    ];
+    for case in cases {
+        let sim = simulate(
+            &Model::article(),
+            &SpeedSchedule::article_run_up(),
+            &case.current,
+            &SimulationOptions {
+                record: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let s = sim.stats;
+        // 3 %: room for last-bit differences of libm between machines, not for more work.
+        for (what, got, pinned) in [
+            ("steps", s.solver.steps, case.steps),
+            ("right-hand sides", s.rhs_evaluations, case.rhs),
+            ("film forces", s.film_force_evaluations, case.film),
+        ] {
+            assert!(
+                (got as f64) <= 1.03 * pinned as f64,
+                "{:?}: {what} {got} > pinned {pinned}",
+                case.current
+            );
+        }
+    }
+}
