@@ -12,7 +12,11 @@ fn main() {
     if down {
         args.remove(0);
     }
-    let phases: Vec<f64> = if args.is_empty() { vec![240.0] } else { args.iter().map(|s| s.parse().unwrap()).collect() };
+    let phases: Vec<f64> = if args.is_empty() {
+        vec![240.0]
+    } else {
+        args.iter().map(|s| s.parse().unwrap()).collect()
+    };
     let model = Model::article();
     let (speed, ramp) = if down {
         (SpeedSchedule::article_run_down(), RampTemplate::rise())

@@ -144,8 +144,10 @@ impl Rotordynamics {
             ];
             let size = d[0].abs().max(d[1].abs());
             // The accepted w + d is within |d| · (Jacobian error ≲ 1 %) of the root:
-            // 1e-7 · |w| leaves ~1e-9 · |w|, far below what the integrator resolves.
-            let tol = 1e-7 * w[0].abs().max(w[1].abs()) + 1e-12 * scale + 1e-16;
+            // 1e-6 · |w| leaves ~1e-8 · |w|, which moves the journal by ≪ atol per step
+            // (the convergence tests hold R to 0.05 μm; measured on the drop (10.5 s, 0.6 s):
+            // 3.2 → 2.9 film forces per right-hand side).
+            let tol = 1e-6 * w[0].abs().max(w[1].abs()) + 1e-12 * scale + 1e-16;
             if size <= tol {
                 return Ok([w[0] + d[0], w[1] + d[1]]);
             }
