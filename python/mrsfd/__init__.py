@@ -30,6 +30,8 @@ from mrsfd.errors import (
 )
 from mrsfd.linear import CriticalSpeeds, critical_speeds
 from mrsfd.model import Damper, FilmForce, FilmModel, Model, MrFluid, Rotor, film_force
+from mrsfd.optimization import OptimizationResult, optimize
+from mrsfd.phase import PhaseIndependentResult, PhaseSweep, optimize_phases, phase_independent
 from mrsfd.results import SimulationResult
 from mrsfd.schedules import (
     ConstantCurrent,
@@ -59,6 +61,9 @@ __all__ = [
     "InvalidInputError",
     "LinearCurrentRamp",
     "Method",
+    "OptimizationResult",
+    "PhaseIndependentResult",
+    "PhaseSweep",
     "evaluate_batch",
     "Model",
     "MrFluid",
@@ -75,6 +80,9 @@ __all__ = [
     "film_force",
     "load_config",
     "loads_config",
+    "optimize",
+    "optimize_phases",
+    "phase_independent",
     "simulate",
 ]
 

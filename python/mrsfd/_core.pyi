@@ -125,3 +125,25 @@ def evaluate_batch(
     options: dict[str, Any] | None = None,
     run_to_end: bool = False,
 ) -> _BatchDict: ...
+def optimize(
+    model: dict[str, dict[str, Any]],
+    speed: dict[str, Any],
+    ramp: tuple[float, float],
+    psi_deg: float,
+    method: Literal["evolution", "nelder-mead"] = "evolution",
+    start: tuple[float, float] = ...,  # (10.7, 0.4)
+    edges: tuple[float, float] = ...,  # (0.4, 0.4)
+    accuracy: float = 0.025,
+    options: dict[str, Any] | None = None,
+    max_evaluations: int = 2000,
+    bounds: tuple[tuple[float, float], tuple[float, float]] | None = None,
+) -> dict[str, Any]: ...
+def passage_time(
+    model: dict[str, dict[str, Any]],
+    speed: dict[str, Any],
+    current: dict[str, Any],
+    psi_deg: float,
+    point_m: tuple[float, float],
+    after_s: float,
+    options: dict[str, Any] | None = None,
+) -> tuple[float, float]: ...

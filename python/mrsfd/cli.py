@@ -4,6 +4,9 @@
                    [--drop-start S --drop-duration S] [--run-down]
                    [--rise-start S --rise-duration S] [--t-end S]
                    [--json] [--csv FILE] [--plot FILE]
+    mrsfd optimize [--config FILE] [--psi DEG[,DEG...]] [--method evolution|nelder-mead|direct]
+                   [--start T,DT] [--step S] [--tol S] [--run-down] [--json]
+    mrsfd phase-independent [--config FILE] [--reference-psi DEG] [--check-psi DEG] [--json]
     mrsfd critical-speeds [--config FILE] [--json]
     mrsfd config show
 
@@ -14,6 +17,7 @@ Every error is one line ``mrsfd: error: ...`` on stderr: exit code 2 for bad usa
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -61,6 +65,36 @@ def _finite_float(text: str) -> float:
 
 
 _finite_float.__name__ = "finite number"
+
+
+def _float_list(text: str) -> list[float]:
+    values = [_finite_float(part) for part in text.split(",") if part.strip()]
+    if not values:
+        raise ValueError(text)
+    return values
+
+
+_float_list.__name__ = "comma-separated list of numbers"
+
+
+def _float_pair(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise ValueError(text)
+    return (_finite_float(parts[0]), _finite_float(parts[1]))
+
+
+_float_pair.__name__ = "pair T,DT"
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise ValueError(text)
+    return value
+
+
+_positive_int.__name__ = "positive integer"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -112,6 +146,60 @@ def build_parser() -> argparse.ArgumentParser:
         help="write a PNG: radial displacement, orbit, schedules",
     )
     sim.set_defaults(run=_simulate)
+
+    opt = commands.add_parser(
+        "optimize",
+        help="the current drop (T, dT) that minimizes the peak R (SPEC 6)",
+        description="Optimize the start T and duration dT of the linear current drop "
+        "(1 A -> 0 A; with --run-down the rise 0 A -> 1 A) for each unbalance phase. "
+        "Default: the article's evolution method from (10.7 s, 0.4 s), edges 0.4 s, "
+        "accuracy 0.025 s, psi = 240 deg.",
+    )
+    opt.add_argument("--config", metavar="FILE", help="TOML configuration (model and speed)")
+    opt.add_argument(
+        "--psi", type=_float_list, metavar="DEG[,DEG...]", help="unbalance phase(s) (240)"
+    )
+    opt.add_argument(
+        "--method",
+        choices=("evolution", "nelder-mead", "direct"),
+        default="evolution",
+        help="evolution (the article's), nelder-mead, or direct (SciPy's DIRECT)",
+    )
+    opt.add_argument(
+        "--start", type=_float_pair, metavar="T,DT", help="initial estimate (10.7,0.4)"
+    )
+    opt.add_argument("--step", type=_finite_float, metavar="S", help="edge length (0.4)")
+    opt.add_argument("--tol", type=_finite_float, metavar="S", help="required accuracy (0.025)")
+    opt.add_argument(
+        "--max-evaluations", type=_positive_int, metavar="N", help="evaluation budget (2000)"
+    )
+    opt.add_argument(
+        "--maxfun", type=_positive_int, metavar="N", help="evaluation budget of direct (60)"
+    )
+    opt.add_argument(
+        "--run-down",
+        action="store_true",
+        help="optimize the current rise 0 -> 1 A during the mirror deceleration",
+    )
+    opt.add_argument("--json", action="store_true", help="print one JSON object")
+    opt.set_defaults(run=_optimize)
+
+    ind = commands.add_parser(
+        "phase-independent",
+        help="the phase-independent control (SPEC 7), demonstrated on another phase",
+        description="Record the reference quantities (disc y, z at the start of the "
+        "acceleration, the trigger speed, dT) of the reference phase's optimum and apply them "
+        "to another phase. Without --reference-psi the phases 0, 60, ..., 300 deg are optimized "
+        "and the best is the reference.",
+    )
+    ind.add_argument("--config", metavar="FILE", help="TOML configuration (model and speed)")
+    ind.add_argument("--reference-psi", type=_finite_float, metavar="DEG", help="reference phase")
+    ind.add_argument(
+        "--check-psi", type=_finite_float, default=90.0, metavar="DEG", help="checked phase (90)"
+    )
+    ind.add_argument("--run-down", action="store_true", help="the run-down with a current rise")
+    ind.add_argument("--json", action="store_true", help="print one JSON object")
+    ind.set_defaults(run=_phase_independent)
 
     crit = commands.add_parser(
         "critical-speeds",
@@ -291,6 +379,177 @@ def _micro() -> str:
     except (UnicodeEncodeError, LookupError):
         return "u"
     return "μ"
+
+
+# optimize and phase-independent
+
+
+def _optimizer_inputs(args: argparse.Namespace) -> dict[str, Any]:
+    config = load_config(args.config) if args.config else Config.article()
+    speed = _speed(config, args)
+    return {
+        "model": config.model,
+        "speed": speed,
+        "run_down": bool(args.run_down),
+        "options": dataclasses.replace(config.options, record=False),
+    }
+
+
+def _optimize(args: argparse.Namespace) -> None:
+    from mrsfd.phase import optimize_phases
+
+    kwargs = _optimizer_inputs(args)
+    kwargs["method"] = args.method
+    if args.start is not None:
+        kwargs["start"] = args.start
+    if args.step is not None:
+        kwargs["edges"] = (args.step, args.step)
+    if args.tol is not None:
+        kwargs["accuracy"] = args.tol
+    if args.max_evaluations is not None:
+        kwargs["max_evaluations"] = args.max_evaluations
+    if args.maxfun is not None:
+        kwargs["maxfun"] = args.maxfun
+    phases = args.psi if args.psi is not None else [240.0]
+    with _progress(not args.json, f"optimizing {len(phases)} phase(s)", len(phases)) as tick:
+        sweep = optimize_phases(phases, on_done=lambda _: tick(), **kwargs)
+    if args.json:
+        print(json.dumps({"results": [r.to_json_dict() for r in sweep.results]}))
+        return
+    blocks = [_human_optimum(r) for r in sweep.results]
+    if len(sweep.results) > 1:
+        blocks.append(_human_sweep(sweep))
+    print("\n\n".join(blocks))
+
+
+class _progress:
+    """A rich progress bar on stderr when it is a terminal; nothing otherwise."""
+
+    def __init__(self, enabled: bool, what: str, total: int) -> None:
+        self.enabled = enabled and sys.stderr.isatty()
+        self.what, self.total = what, total
+        self.bar: Any = None
+
+    def __enter__(self) -> Callable[[], None]:
+        if not self.enabled:
+            return lambda: None
+        try:
+            from rich.console import Console
+            from rich.progress import BarColumn, Progress, SpinnerColumn, TimeElapsedColumn
+        except ImportError:
+            return lambda: None
+        self.bar = Progress(
+            SpinnerColumn(),
+            "[progress.description]{task.description}",
+            BarColumn(),
+            "{task.completed}/{task.total}",
+            TimeElapsedColumn(),
+            console=Console(stderr=True),
+            transient=True,
+        )
+        self.bar.start()
+        task = self.bar.add_task(self.what, total=self.total)
+        return lambda: self.bar.advance(task)
+
+    def __exit__(self, *exc: object) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+
+def _r(value: float) -> str:
+    return f"{value:9.3f}" if math.isfinite(value) else "   failed"
+
+
+def _human_optimum(result: Any) -> str:
+    um = _micro() + "m"
+    kind = "rise 0 -> 1 A (run-down)" if result.run_down else "drop 1 -> 0 A (run-up)"
+    lines = [f"psi = {result.psi_deg:g} deg, method {result.method}, current {kind}"]
+    its = result.iterations
+    if result.method == "evolution" and len(its):
+        lines.append(
+            f"{'iter':>4}  {'point':<9} {'T (s)':>8} {'dT (s)':>8} {'R (' + um + ')':>10}"
+            f"  {'edges (s)':>16}  step"
+        )
+        for k, group in its.groupby("iteration", sort=True):
+            for i, row in enumerate(group.itertuples(index=False)):
+                head = f"{k:>4}" if i == 0 else "    "
+                edges = f"{row.edge_T_s:.4g} x {row.edge_dT_s:.4g}" if i == 0 else ""
+                step = row.step if i == 0 else ""
+                lines.append(
+                    f"{head}  {row.point:<9} {row.T_s:8.4f} {row.dT_s:8.4f} {_r(row.R_um):>10}"
+                    f"  {edges:>16}  {step}"
+                )
+    elif len(result.history):
+        lines.append(f"{len(result.history)} evaluations (no hypercube iterations)")
+    if result.uncertainty_s is not None:
+        du, ddu = result.uncertainty_s
+        where = f"T = {result.T_s:.4f} +/- {du:.4g} s, dT = {result.dT_s:.4f} +/- {ddu:.4g} s"
+    else:
+        where = f"T = {result.T_s:.4f} s, dT = {result.dT_s:.4f} s"
+    lines.append(
+        f"optimum: {where}, R = {result.R_um:.3f} {um} "
+        f"({result.evaluations} evaluations, {result.termination}, "
+        f"{result.wall_time_s:.2f} s)"
+    )
+    return "\n".join(line.rstrip() for line in lines)
+
+
+def _human_sweep(sweep: Any) -> str:
+    um = _micro() + "m"
+    lines = [
+        f"{'psi (deg)':>9} {'T (s)':>8} {'dT (s)':>8} {'R (' + um + ')':>10} "
+        f"{'evals':>6} {'wall (s)':>9}"
+    ]
+    for r in sweep.results:
+        lines.append(
+            f"{r.psi_deg:9g} {r.T_s:8.4f} {r.dT_s:8.4f} {_r(r.R_um):>10} {r.evaluations:6d} "
+            f"{r.wall_time_s:9.2f}"
+        )
+    lines.append(f"best: psi = {sweep.best.psi_deg:g} deg, R = {sweep.best.R_um:.3f} {um}")
+    return "\n".join(line.rstrip() for line in lines)
+
+
+def _phase_independent(args: argparse.Namespace) -> None:
+    from mrsfd.phase import phase_independent
+
+    inputs = _optimizer_inputs(args)
+    speed = inputs["speed"]
+    if not isinstance(speed, CosineRamp):
+        raise UsageError(
+            f"phase-independent needs a cosine_ramp [speed], but the configuration has a "
+            f"{speed.kind} speed"
+        )
+    total = 1 if args.reference_psi is not None else 6
+    with _progress(not args.json, "optimizing the reference", total):
+        result = phase_independent(
+            inputs["model"],
+            reference_psi_deg=args.reference_psi,
+            check_psi_deg=args.check_psi,
+            speed=speed,
+            run_down=inputs["run_down"],
+            options=inputs["options"],
+        )
+    if args.json:
+        print(json.dumps(result.to_json_dict()))
+        return
+    um = _micro() + "m"
+    lines = []
+    if result.sweep is not None:
+        lines += [_human_sweep(result.sweep), ""]
+    lines += [
+        f"reference: psi = {result.reference_psi_deg:g} deg, optimum T = "
+        f"{result.reference_T_s:.4f} s, dT = {result.dT_s:.4f} s",
+        f"  disc at the start of the acceleration: y = {result.reference_y_um:.3f} {um}, "
+        f"z = {result.reference_z_um:.3f} {um}",
+        f"  trigger speed (current ramp starts): {result.trigger_speed_rad_s:.4f} rad/s",
+        f"  peak R = {result.reference_R_um:.3f} {um}",
+        f"check: psi = {result.check_psi_deg:g} deg, acceleration starts at "
+        f"{result.check_start_time_s:.6f} s (disc passes (y, z), miss "
+        f"{result.passage_miss_um:.2g} {um}), current ramp at {result.check_ramp_start_s:.6f} s",
+        f"  peak R = {result.check_R_um:.3f} {um} "
+        f"(relative difference {result.relative_difference:.2e})",
+    ]
+    print("\n".join(lines))
 
 
 # critical-speeds and config

@@ -15,9 +15,17 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
+    from mrsfd.optimization import OptimizationResult
     from mrsfd.results import SimulationResult
 
-__all__ = ["plot_orbit", "plot_overview", "plot_radial", "plot_schedules", "plot_yz"]
+__all__ = [
+    "plot_orbit",
+    "plot_overview",
+    "plot_path",
+    "plot_radial",
+    "plot_schedules",
+    "plot_yz",
+]
 
 _UM = 1e6
 
@@ -129,3 +137,35 @@ def _draw_current(result: SimulationResult, ax: Axes) -> None:
     ax.set_ylim(-0.05 * top, 1.1 * top)
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("current I (A)")
+
+
+def plot_path(result: OptimizationResult, ax: Axes | None = None) -> Axes:
+    """The search path over (T, ΔT): every evaluated point coloured by R, the centres (or the
+    order of evaluation) joined, the optimum marked."""
+    ax = _new_axes() if ax is None else ax
+    hist = result.history
+    finite = hist[np.isfinite(hist["R_um"])]
+    points = ax.scatter(
+        finite["T_s"], finite["dT_s"], c=finite["R_um"], cmap="viridis", s=28, zorder=2
+    )
+    ax.figure.colorbar(points, ax=ax, label="R (μm)")
+    its = result.iterations
+    if result.method == "evolution" and len(its):
+        centres = its[its["point"] == "centre"]
+        ax.plot(centres["T_s"], centres["dT_s"], "-", color="0.3", lw=1.2, zorder=3)
+    else:
+        ax.plot(hist["T_s"], hist["dT_s"], "-", color="0.6", lw=0.6, zorder=1)
+    ax.plot(
+        [result.T_s],
+        [result.dT_s],
+        "*",
+        color="red",
+        ms=14,
+        zorder=4,
+        label=f"optimum R = {result.R_um:.1f} μm",
+    )
+    ax.set_xlabel("T (s)")
+    ax.set_ylabel("ΔT (s)")
+    ax.set_title(f"{result.method} search, ψ = {result.psi_deg:g}°")
+    ax.legend(loc="best")
+    return ax

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
+import mrsfd
 import numpy as np
 import pytest
-
-import mrsfd
 
 
 def test_batch_matches_single_runs_and_keeps_failures():

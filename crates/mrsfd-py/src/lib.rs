@@ -10,7 +10,7 @@ use mrsfd_core::objective::{
 };
 use mrsfd_core::optimize::{
     Bounds, Evaluation as OptEvaluation, EvolutionMethod, EvolutionOptions, EvolutionStep,
-    Executor, NelderMead, NelderMeadOptions, Status as OptStatus,
+    Executor, NelderMead, NelderMeadOptions, OptimizationResult, Solver, Status as OptStatus,
 };
 use mrsfd_core::schedule::{CurrentSchedule, SpeedSchedule};
 use mrsfd_core::simulate::passage_time as core_passage_time;
@@ -657,6 +657,36 @@ fn status_name(e: &OptEvaluation) -> String {
     }
 }
 
+/// Run `solver` on the objective with the GIL released; Ctrl-C (checked between
+/// iterations) ends it with its best point so far.
+fn run_solver<S>(
+    py: Python<'_>,
+    objective: &RunUpObjective<'_>,
+    solver: S,
+    bounds: Bounds,
+    max_evaluations: usize,
+) -> PyResult<OptimizationResult<S>>
+where
+    S: Solver + Send,
+    S::Record: Send,
+{
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = cancel.clone();
+    py.detach(|| {
+        Executor::new(objective, solver)
+            .bounds(bounds)
+            .max_evaluations(max_evaluations)
+            .cancel(cancel)
+            .observer(move |_| {
+                if Python::attach(|py| py.check_signals()).is_err() {
+                    flag.store(true, Ordering::Relaxed);
+                }
+            })
+            .run()
+    })
+    .map_err(to_py)
+}
+
 /// Run one optimizer on R(T, ΔT) for one phase; returns the plain-data record.
 #[allow(clippy::too_many_arguments)] // private helper of `optimize`
 fn optimize_one<'py>(
@@ -669,13 +699,6 @@ fn optimize_one<'py>(
     max_evaluations: usize,
     bounds: Bounds,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let cancel = Arc::new(AtomicBool::new(false));
-    // Ctrl-C: checked between iterations; the search then returns its best so far.
-    let watch = |flag: &Arc<AtomicBool>| {
-        if Python::attach(|py| py.check_signals()).is_err() {
-            flag.store(true, Ordering::Relaxed);
-        }
-    };
     let out = PyDict::new(py);
     let iterations = PyList::empty(py);
     let started = std::time::Instant::now();
@@ -687,17 +710,7 @@ fn optimize_one<'py>(
                 accuracy,
             })
             .map_err(to_py)?;
-            let flag = cancel.clone();
-            let r = py
-                .detach(|| {
-                    Executor::new(objective, solver)
-                        .bounds(bounds)
-                        .max_evaluations(max_evaluations)
-                        .cancel(cancel.clone())
-                        .observer(move |_| watch(&flag))
-                        .run()
-                })
-                .map_err(to_py)?;
+            let r = run_solver(py, objective, solver, bounds, max_evaluations)?;
             for it in &r.iterations {
                 let d = PyDict::new(py);
                 d.set_item("centre", point(py, &it.centre)?)?;
@@ -734,17 +747,7 @@ fn optimize_one<'py>(
                 value_tolerance: f64::INFINITY,
             })
             .map_err(to_py)?;
-            let flag = cancel.clone();
-            let r = py
-                .detach(|| {
-                    Executor::new(objective, solver)
-                        .bounds(bounds)
-                        .max_evaluations(max_evaluations)
-                        .cancel(cancel.clone())
-                        .observer(move |_| watch(&flag))
-                        .run()
-                })
-                .map_err(to_py)?;
+            let r = run_solver(py, objective, solver, bounds, max_evaluations)?;
             for it in &r.iterations {
                 let d = PyDict::new(py);
                 d.set_item("operation", format!("{:?}", it.operation).to_lowercase())?;
