@@ -51,6 +51,8 @@ fn solver_work_stays_within_the_snapshot() {
             },
         )
         .unwrap();
+        // record = false keeps nothing per step: O(1) memory in the run length.
+        assert!(sim.history.t.is_empty() && sim.history.state.is_empty());
         let s = sim.stats;
         // 3 %: room for last-bit differences of libm between machines, not for more work.
         for (what, got, pinned) in [
