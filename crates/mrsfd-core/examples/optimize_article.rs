@@ -29,7 +29,7 @@ fn main() {
         .map(|&psi| {
             let t = Instant::now();
             let options = SimulationOptions { unbalance_phase_rad: psi.to_radians(), ..Default::default() };
-            let objective = RunUpObjective::new(&model, &speed, ramp, &options).unwrap();
+            let objective = RunUpObjective::new(&model, &speed, ramp, &options, false).unwrap();
             let solver = EvolutionMethod::new(EvolutionOptions::default()).unwrap();
             let bounds = Bounds::new(vec![9.2, 0.0], vec![11.2, 2.0]).unwrap();
             let result = Executor::new(&objective, solver).bounds(bounds).max_evaluations(400).run().unwrap();

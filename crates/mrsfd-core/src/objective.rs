@@ -78,10 +78,7 @@ impl From<&Simulation> for Evaluation {
 ///
 /// R needs only the objective window, so unless `run_to_end` each run stops at the
 /// window's end (the article's window is [t₀, t₀ + t_a]: 1 s of the 2.8 s run).
-///
-/// Points that share ψ and the settled state before the start share one shooting
-/// solve: the settled orbit does not depend on T or ΔT as long as the ramp starts
-/// after it (measured: the shooting is ~10 % of a run at 1 A).
+/// Points with the same ψ share one [`RunUpObjective`], hence one settled-orbit solve.
 pub fn evaluate_batch(
     model: &Model,
     speed: &SpeedSchedule,
@@ -90,74 +87,32 @@ pub fn evaluate_batch(
     options: &SimulationOptions,
     run_to_end: bool,
 ) -> Vec<Result<Evaluation>> {
-    let window_end = options
-        .window_s
-        .map(|w| w.1)
-        .or_else(|| speed.ramp_interval().map(|w| w.1));
-    let t_end_s = match window_end {
-        Some(end) if !run_to_end => options.t_end_s.min(end),
-        _ => options.t_end_s,
-    };
-    let options = SimulationOptions {
-        record: false,
-        t_end_s,
-        ..options.clone()
-    };
-    let run = |p: &DesignPoint, initial: Initial| -> Result<Simulation> {
-        if !(p.duration_s >= 0.0 && p.start_s.is_finite() && p.duration_s.is_finite()) {
-            return Err(MrsfdError::invalid(
-                "points.duration_s",
-                p.duration_s,
-                "a finite number ≥ 0",
-            ));
-        }
-        let o = SimulationOptions {
-            unbalance_phase_rad: p.unbalance_phase_rad,
-            initial,
-            ..options.clone()
-        };
-        simulate(model, speed, &ramp.schedule(p.start_s, p.duration_s), &o)
-    };
-    // One settled state per phase (and ramps that start after the speed ramp, so the
-    // pre-start schedule is the same for all of them).
-    let shares_orbit = |p: &DesignPoint| {
-        matches!(options.initial, Initial::Periodic)
-            && options.start_time_s.is_none()
-            && speed.ramp_interval().is_some_and(|(t0, _)| {
-                p.start_s > t0 && options.window_s.is_none_or(|(a, _)| a >= t0)
-            })
-    };
     let mut phases: Vec<u64> = points
         .iter()
-        .filter(|p| shares_orbit(p))
         .map(|p| p.unbalance_phase_rad.to_bits())
         .collect();
     phases.sort_unstable();
     phases.dedup();
-    let settled: HashMap<u64, [f64; 6]> = phases
+    let objectives: HashMap<u64, Result<RunUpObjective>> = phases
         .par_iter()
-        .filter_map(|&bits| {
-            let probe = points
-                .iter()
-                .find(|p| p.unbalance_phase_rad.to_bits() == bits && shares_orbit(p))?;
+        .map(|&bits| {
             let o = SimulationOptions {
-                unbalance_phase_rad: probe.unbalance_phase_rad,
+                unbalance_phase_rad: f64::from_bits(bits),
                 ..options.clone()
             };
-            let current = ramp.schedule(probe.start_s, probe.duration_s);
-            // A failure here is left to the points themselves to report.
-            let x = settled_start(model, speed, &current, &o).ok()?;
-            Some((bits, x))
+            (
+                bits,
+                RunUpObjective::new(model, speed, ramp, &o, run_to_end),
+            )
         })
         .collect();
     points
         .par_iter()
-        .map(|p| {
-            let initial = match settled.get(&p.unbalance_phase_rad.to_bits()) {
-                Some(x) if shares_orbit(p) => Initial::State(*x),
-                _ => options.initial,
-            };
-            run(p, initial).map(|s| Evaluation::from(&s))
+        .map(|p| match &objectives[&p.unbalance_phase_rad.to_bits()] {
+            Ok(objective) => objective
+                .run(p.start_s, p.duration_s)
+                .map(|s| Evaluation::from(&s)),
+            Err(e) => Err(e.clone()),
         })
         .collect()
 }
@@ -165,7 +120,8 @@ pub fn evaluate_batch(
 /// R(T, ΔT) for one rotor, speed profile, ramp and phase: the objective the optimizers see.
 ///
 /// The settled orbit before the ramp is the same for every (T, ΔT) with T after the start
-/// of the speed ramp, so it is solved once here; each run stops at the window's end.
+/// of the speed ramp, so it is solved once here; unless `run_to_end`, each run stops at the
+/// window's end, which is all R needs.
 pub struct RunUpObjective<'a> {
     model: &'a Model,
     speed: &'a SpeedSchedule,
@@ -180,6 +136,7 @@ impl<'a> RunUpObjective<'a> {
         speed: &'a SpeedSchedule,
         ramp: RampTemplate,
         options: &SimulationOptions,
+        run_to_end: bool,
     ) -> Result<Self> {
         model.validate()?;
         speed.validate()?;
@@ -188,9 +145,13 @@ impl<'a> RunUpObjective<'a> {
             .window_s
             .map(|w| w.1)
             .or_else(|| speed.ramp_interval().map(|w| w.1));
+        let t_end_s = match window_end {
+            Some(end) if !run_to_end => options.t_end_s.min(end),
+            _ => options.t_end_s,
+        };
         let options = SimulationOptions {
             record: false,
-            t_end_s: window_end.map_or(options.t_end_s, |e| options.t_end_s.min(e)),
+            t_end_s,
             ..options.clone()
         };
         let mut objective = RunUpObjective {
@@ -206,19 +167,22 @@ impl<'a> RunUpObjective<'a> {
             speed.ramp_interval(),
         ) {
             if objective.options.window_s.is_none_or(|(a, _)| a >= t0) {
+                // Any ramp that starts after t0 has the same settled state at t0;
+                // a failure here is left to the runs themselves to report.
                 let probe = ramp.schedule(0.5 * (t0 + t1), 0.0);
-                let x = settled_start(model, speed, &probe, &objective.options)?;
-                objective.settled = Some((t0, x));
+                if let Ok(x) = settled_start(model, speed, &probe, &objective.options) {
+                    objective.settled = Some((t0, x));
+                }
             }
         }
         Ok(objective)
     }
 
-    /// The full run at (T, ΔT), with what a batch keeps of it.
+    /// The run at (T, ΔT).
     pub fn run(&self, start_s: f64, duration_s: f64) -> Result<Simulation> {
         if !(duration_s >= 0.0 && duration_s.is_finite() && start_s.is_finite()) {
             return Err(MrsfdError::invalid(
-                "ramp.duration_s",
+                "points.duration_s",
                 duration_s,
                 "a finite number ≥ 0",
             ));

@@ -833,7 +833,7 @@ fn optimize<'py>(
         to_a: ramp.1,
     };
     let objective = py
-        .detach(|| RunUpObjective::new(&m, &s, ramp, &o))
+        .detach(|| RunUpObjective::new(&m, &s, ramp, &o, false))
         .map_err(to_py)?;
     let out = optimize_one(
         py,
