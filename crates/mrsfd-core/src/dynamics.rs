@@ -82,6 +82,13 @@ impl Rotordynamics {
         self.clearance
     }
 
+    /// Typical size of each state component at speed ω: c for displacements, c ω for
+    /// velocities (scales tolerances and norms).
+    pub fn state_scale(&self, omega: f64) -> [f64; 6] {
+        let (c, v) = (self.clearance, self.clearance * omega);
+        [c, c, v, v, c, c]
+    }
+
     pub fn is_rigid(&self) -> bool {
         self.support == FilmModel::Rigid
     }

@@ -171,14 +171,7 @@ impl Segment<'_> {
         let failure = RefCell::new(None);
         let omega_ref = self.speed.at(t0).speed.max(1.0);
         let length_scale = self.dynamics.length_scale();
-        let scales = [
-            length_scale,
-            length_scale,
-            length_scale * omega_ref,
-            length_scale * omega_ref,
-            length_scale,
-            length_scale,
-        ];
+        let scales = self.dynamics.state_scale(omega_ref);
         let atol: Vec<f64> = scales
             .iter()
             .map(|s| control.atol_m * s / length_scale)

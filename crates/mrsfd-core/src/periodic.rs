@@ -54,15 +54,7 @@ fn shoot(
 ) -> Result<([f64; 6], usize)> {
     let omega = segment.speed.at(t_start).speed;
     let period = 2.0 * std::f64::consts::PI / omega;
-    let length = segment.dynamics.length_scale();
-    let scale = [
-        length,
-        length,
-        length * omega,
-        length * omega,
-        length,
-        length,
-    ];
+    let scale = segment.dynamics.state_scale(omega);
     carry.step_size = period / 50.0;
     let mut flow = |x: [f64; 6], t0: f64, t1: f64| -> Result<[f64; 6]> {
         segment.integrate(control, (t0, t1), x, carry, &mut |_| Ok(()))
