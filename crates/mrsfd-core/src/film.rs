@@ -122,13 +122,18 @@ pub struct Biviscous {
 /// 2^41 (past it the Newtonian asymptote holds to 1e-12).
 const TABLE_MIN_EXPONENT: i32 = -110;
 const TABLE_MAX_EXPONENT: i32 = 41;
-/// Chebyshev coefficients per octave and ratio.
-const TABLE_DEGREE: usize = 20;
+/// Each octave is cut into 2^TABLE_SUB_BITS equal pieces of the mantissa.
+const TABLE_SUB_BITS: u32 = 3;
+/// Chebyshev coefficients per piece and ratio.
+const TABLE_DEGREE: usize = 10;
 
 /// r₁ and r₂ depend on A alone (for a given ε), so one table serves every angle, film
-/// thickness and current. Each octave of d = A − 2ε holds a Chebyshev series in the
-/// mantissa: the lookup is bit arithmetic and two Clenshaw sums, no root and no logarithm.
-/// (Measured: the exact cubic root and integrals were 58 % of a run-up at 1 A.)
+/// thickness and current. Each eighth of an octave of d = A − 2ε holds a Chebyshev series
+/// in the mantissa: the lookup is bit arithmetic and two Clenshaw sums, no root and no
+/// logarithm. (Measured: the exact cubic root and integrals were 58 % of a run-up at 1 A;
+/// whole octaves of degree 20 then were 39 % of a window at 1 A, the Clenshaw sums being
+/// one long dependent chain: eighths of degree 10 keep the 2e-12 and halve the chain.
+/// The nearest singularity, d = 0, sits 17 half-widths from the first eighth.)
 #[derive(Debug)]
 struct LoadTable {
     coefficients: Vec<[[f64; TABLE_DEGREE]; 2]>,
@@ -137,9 +142,13 @@ struct LoadTable {
 impl LoadTable {
     fn build(exact: impl Fn(f64) -> (f64, f64)) -> Self {
         let n = TABLE_DEGREE;
+        let pieces = 1usize << TABLE_SUB_BITS;
         let coefficients = (TABLE_MIN_EXPONENT..TABLE_MAX_EXPONENT)
-            .map(|e| {
+            .flat_map(|e| (0..pieces).map(move |k| (e, k)))
+            .map(|(e, k)| {
                 let scale = 2f64.powi(e);
+                let width = 1.0 / pieces as f64;
+                let centre = 1.0 + (k as f64 + 0.5) * width;
                 let mut values = [[0.0; TABLE_DEGREE]; 2];
                 for (j, (v1, v2)) in {
                     let [a, b] = &mut values;
@@ -148,7 +157,7 @@ impl LoadTable {
                 .enumerate()
                 {
                     let t = (PI * (j as f64 + 0.5) / n as f64).cos();
-                    (*v1, *v2) = exact(scale * 0.5 * (t + 3.0));
+                    (*v1, *v2) = exact(scale * (centre + 0.5 * width * t));
                 }
                 let mut c = [[0.0; TABLE_DEGREE]; 2];
                 for (cr, vr) in c.iter_mut().zip(values.iter()) {
@@ -168,14 +177,19 @@ impl LoadTable {
     /// (r₁, r₂) at d, or None outside the tabulated octaves.
     #[inline]
     fn lookup(&self, d: f64) -> Option<(f64, f64)> {
+        const MANTISSA: u64 = 0x000f_ffff_ffff_ffff;
         let bits = d.to_bits();
         let exponent = ((bits >> 52) & 0x7ff) as i32 - 1023;
         if !(TABLE_MIN_EXPONENT..TABLE_MAX_EXPONENT).contains(&exponent) {
             return None;
         }
-        let mantissa = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
-        let t = 2.0 * mantissa - 3.0;
-        let c = &self.coefficients[(exponent - TABLE_MIN_EXPONENT) as usize];
+        // The top TABLE_SUB_BITS of the mantissa pick the piece; the rest, read as a
+        // mantissa of [1, 2), is the position inside it.
+        let piece = ((bits & MANTISSA) >> (52 - TABLE_SUB_BITS)) as usize;
+        let inside = f64::from_bits(((bits << TABLE_SUB_BITS) & MANTISSA) | 0x3ff0_0000_0000_0000);
+        let t = 2.0 * inside - 3.0;
+        let index = (((exponent - TABLE_MIN_EXPONENT) as usize) << TABLE_SUB_BITS) | piece;
+        let c = &self.coefficients[index];
         let clenshaw = |c: &[f64; TABLE_DEGREE]| {
             let (mut b1, mut b2) = (0.0, 0.0);
             for &ck in c[1..].iter().rev() {

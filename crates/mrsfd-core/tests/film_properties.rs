@@ -200,6 +200,7 @@ fn tabulated_load_ratios_match_the_exact_ones() {
             let (e1, e2) = law.exact_load_ratios(a);
             worst = worst.max((t1 / e1 - 1.0).abs()).max((t2 / e2 - 1.0).abs());
         }
+        eprintln!("ε = {eps}: worst relative table error {worst:e}");
         // The exact ratios are themselves good to ~1e-12 (the closed forms lose two digits).
         assert!(worst < 2e-12, "ε = {eps}: worst relative error {worst:e}");
     }
