@@ -20,7 +20,13 @@ fn main() {
     let objective =
         RunUpObjective::new(&model, &speed, RampTemplate::drop(), &options, false).unwrap();
     let mut total = 0.0;
-    for (t, dt) in [(10.5, 0.6), (10.67, 0.0), (10.4875, 0.6125), (10.2, 1.0), (11.2, 0.0)] {
+    for (t, dt) in [
+        (10.5, 0.6),
+        (10.67, 0.0),
+        (10.4875, 0.6125),
+        (10.2, 1.0),
+        (11.2, 0.0),
+    ] {
         let mut best = f64::INFINITY;
         let mut sim = None;
         for _ in 0..15 {

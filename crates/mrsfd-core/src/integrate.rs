@@ -102,6 +102,43 @@ impl SolverStats {
 /// A Jacobian of the reduced ODE and the (t, x) it belongs to.
 type JacobianAt = (f64, [f64; 6], [[f64; 6]; 6]);
 
+/// Warm start of the journal solve: the last journal velocities at two distinct times,
+/// extrapolated linearly to the time of the next call. The whirl turns w by a few per
+/// cent per step, so the previous value alone leaves a residual that the first Newton step
+/// overshoots (measured at 1 A: ~170 N, a line search in a third of the solves).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct JournalGuess {
+    last: Option<(f64, [f64; 2])>,
+    before: Option<(f64, [f64; 2])>,
+}
+
+impl JournalGuess {
+    /// The guess at time t.
+    pub fn at(&self, t: f64) -> [f64; 2] {
+        match (self.last, self.before) {
+            (Some((ta, wa)), Some((tb, wb))) if t != ta => {
+                // At most a few steps ahead: a long step after a short one is no trend.
+                let ratio = ((t - ta) / (ta - tb)).clamp(-4.0, 4.0);
+                [
+                    wa[0] + ratio * (wa[0] - wb[0]),
+                    wa[1] + ratio * (wa[1] - wb[1]),
+                ]
+            }
+            (Some((_, wa)), _) => wa,
+            (None, _) => [0.0, 0.0],
+        }
+    }
+
+    /// Remember the solution at time t (Newton iterates at one time replace each other).
+    pub fn record(&mut self, t: f64, w: [f64; 2]) {
+        match self.last {
+            Some((ta, _)) if ta == t => {}
+            previous => self.before = previous,
+        }
+        self.last = Some((t, w));
+    }
+}
+
 /// What one segment hands the next: the last step size, and the work so far.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Carry {
@@ -124,8 +161,8 @@ pub struct Segment<'a> {
     pub current: CurrentPiece,
     pub unbalance_phase: f64,
     pub counters: &'a Counters,
-    /// Last journal velocity, the warm start of the next journal solve.
-    pub journal_guess: &'a Cell<[f64; 2]>,
+    /// Warm start of the next journal solve.
+    pub journal_guess: &'a Cell<JournalGuess>,
 }
 
 impl Segment<'_> {
@@ -143,13 +180,15 @@ impl Segment<'_> {
     /// so the solver retries with a smaller step and reports only persistent ones.
     fn rhs(&self, x: &[f64], t: f64, out: &mut [f64], failure: &RefCell<Option<MrsfdError>>) {
         let xs: [f64; 6] = x.try_into().expect("state of length 6");
+        let mut guess = self.journal_guess.get();
         match self
             .dynamics
-            .derivative(&xs, &self.drive(t), self.journal_guess.get(), self.counters)
+            .derivative(&xs, &self.drive(t), guess.at(t), self.counters)
         {
             Ok((dx, w)) => {
                 out.copy_from_slice(&dx);
-                self.journal_guess.set(w);
+                guess.record(t, w);
+                self.journal_guess.set(guess);
             }
             Err(e) => {
                 out.fill(f64::NAN);
@@ -188,7 +227,7 @@ impl Segment<'_> {
                 match self.dynamics.jacobian(
                     &xs,
                     &self.drive(t),
-                    self.journal_guess.get(),
+                    self.journal_guess.get().at(t),
                     self.counters,
                 ) {
                     Ok(j) => *cached = Some((t, xs, j)),

@@ -5,7 +5,7 @@
 use crate::dynamics::{Counters, Rotordynamics};
 use crate::error::{finite, MrsfdError, Result};
 use crate::film::FilmQuadrature;
-use crate::integrate::{Carry, Segment, SolverStats, StepControl, StepView};
+use crate::integrate::{Carry, JournalGuess, Segment, SolverStats, StepControl, StepView};
 use crate::model::{FilmModel, Model};
 use crate::periodic::{settled_state, Shooting};
 use crate::schedule::{
@@ -276,7 +276,7 @@ fn start_state(
     setup: &Setup,
     options: &SimulationOptions,
     counters: &Counters,
-    guess: &Cell<[f64; 2]>,
+    guess: &Cell<JournalGuess>,
     stats: &mut RunStats,
 ) -> Result<[f64; 6]> {
     let Setup {
@@ -350,7 +350,7 @@ pub fn settled_start(
         &setup,
         options,
         &Counters::default(),
-        &Cell::new([0.0, 0.0]),
+        &Cell::new(JournalGuess::default()),
         &mut stats,
     )
 }
@@ -363,7 +363,7 @@ pub fn simulate(
 ) -> Result<Simulation> {
     let setup = setup(model, speed, current, options)?;
     let counters = Counters::default();
-    let guess = Cell::new([0.0, 0.0]);
+    let guess = Cell::new(JournalGuess::default());
     let mut stats = RunStats::default();
     let x0 = start_state(&setup, options, &counters, &guess, &mut stats)?;
     let Setup {
@@ -519,7 +519,7 @@ pub fn passage_time(
     };
     let setup = setup(model, speed, current, &o)?;
     let counters = Counters::default();
-    let guess = Cell::new([0.0, 0.0]);
+    let guess = Cell::new(JournalGuess::default());
     let mut stats = RunStats::default();
     let x0 = start_state(&setup, &o, &counters, &guess, &mut stats)?;
     let pieces = |t: f64| {

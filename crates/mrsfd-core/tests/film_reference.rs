@@ -61,8 +61,20 @@ fn refined_quadrature_matches_brute_force_to_1e_9() {
 #[test]
 #[ignore]
 fn print_errors_by_quadrature() {
-    for (arc, edge) in [(40, 4), (32, 4), (24, 4), (20, 4), (16, 4), (24, 2), (24, 3), (32, 3)] {
-        let e = relative_error(FilmQuadrature { arc_points: arc, edge_points: edge });
+    for (arc, edge) in [
+        (40, 4),
+        (32, 4),
+        (24, 4),
+        (20, 4),
+        (16, 4),
+        (24, 2),
+        (24, 3),
+        (32, 3),
+    ] {
+        let e = relative_error(FilmQuadrature {
+            arc_points: arc,
+            edge_points: edge,
+        });
         let worst = e.iter().map(|x| x.1).fold(0.0, f64::max);
         let label = &e.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap().0;
         eprintln!("arc {arc} edge {edge}: worst {worst:.2e} at {label}");

@@ -25,19 +25,19 @@ fn solver_work_stays_within_the_snapshot() {
             current: CurrentSchedule::Constant { current_a: 1.0 },
             steps: 11678,
             rhs: 15287,
-            film: 78249,
+            film: 40104,
         },
         Snapshot {
             current: CurrentSchedule::Constant { current_a: 0.0 },
-            steps: 13497,
-            rhs: 18144,
-            film: 57034,
+            steps: 13255,
+            rhs: 18024,
+            film: 36582,
         },
         Snapshot {
             current: drop(10.5, 0.6),
-            steps: 9672,
-            rhs: 12251,
-            film: 39429,
+            steps: 9679,
+            rhs: 12255,
+            film: 25488,
         },
     ];
     for case in cases {
