@@ -47,6 +47,27 @@ pub struct Rotordynamics {
     support: FilmModel,
     clearance: f64,
     film: Option<Film>,
+    /// Journal Newton stops when its step is below this (relative to |w|, m/s per rad/s).
+    journal_tolerance: JournalTolerance,
+}
+
+/// Bound on the relative error of the film Jacobian that the journal stop relies on.
+const FILM_JACOBIAN_ERROR: f64 = 2e-3;
+
+#[derive(Debug, Clone, Copy)]
+struct JournalTolerance {
+    relative: f64,
+    per_speed: f64,
+}
+
+impl JournalTolerance {
+    fn matching(rtol: f64, atol_m: f64) -> Self {
+        let k = 0.1 / FILM_JACOBIAN_ERROR;
+        JournalTolerance {
+            relative: k * rtol,
+            per_speed: k * atol_m,
+        }
+    }
 }
 
 /// Rotate by +90°: rot(a) = (−a_z, a_y).
@@ -70,7 +91,19 @@ impl Rotordynamics {
             support: model.damper.film_model,
             clearance: model.damper.clearance_m,
             film: Film::new(model, quadrature)?,
+            journal_tolerance: JournalTolerance::matching(1e-8, 1e-11),
         })
+    }
+
+    /// Solve the journal equations to a tenth of the integrator's tolerances (relative
+    /// `rtol`, absolute `atol_m` on displacements, so `atol_m · ω` on velocities): the
+    /// accepted w + d lies within e_J |d| of the root, e_J the relative error of the film
+    /// Jacobian, ≤ 2e-3 on the states of a run-up at the default quadrature (pinned in
+    /// tests/dynamics.rs). Measured, drop (10.5, 0.6) window: 10.7k → 8.7k film forces
+    /// against a fixed 1e-6 |w|, R the same to 1e-4 μm.
+    pub fn with_journal_tolerance(mut self, rtol: f64, atol_m: f64) -> Self {
+        self.journal_tolerance = JournalTolerance::matching(rtol, atol_m);
+        self
     }
 
     pub fn film(&self) -> Option<&Film> {
@@ -150,11 +183,10 @@ impl Rotordynamics {
                 -(j00 * g[1] - j01 * g[0]) / det,
             ];
             let size = d[0].abs().max(d[1].abs());
-            // The accepted w + d is within |d| · (Jacobian error ≲ 1 %) of the root:
-            // 1e-6 · |w| leaves ~1e-8 · |w|, which moves the journal by ≪ atol per step
-            // (the convergence tests hold R to 0.05 μm; measured on the drop (10.5 s, 0.6 s):
-            // 3.2 → 2.9 film forces per right-hand side).
-            let tol = 1e-6 * w[0].abs().max(w[1].abs()) + 1e-12 * scale + 1e-16;
+            let tol = (self.journal_tolerance.relative * w[0].abs().max(w[1].abs()))
+                .max(self.journal_tolerance.per_speed * drive.speed.abs())
+                + 1e-12 * scale
+                + 1e-16;
             if size <= tol {
                 return Ok([w[0] + d[0], w[1] + d[1]]);
             }

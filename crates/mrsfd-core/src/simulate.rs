@@ -216,7 +216,8 @@ fn setup(
              the Bingham film force is set-valued when the journal is at rest",
         ));
     }
-    let dynamics = Rotordynamics::new(model, options.quadrature)?;
+    let dynamics = Rotordynamics::new(model, options.quadrature)?
+        .with_journal_tolerance(options.control.rtol, options.control.atol_m);
     let speed_pieces = speed.pieces();
     let current_pieces = current.pieces();
     let mut breakpoints: Vec<f64> = speed_pieces

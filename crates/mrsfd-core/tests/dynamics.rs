@@ -52,12 +52,19 @@ proptest! {
         let m = Model::article();
         let (k, kd, bm) = (m.rotor.shaft_stiffness_n_per_m, m.rotor.cage_spring_stiffness_n_per_m, m.material_damping());
         let film = dyn_.film().unwrap();
-        let f = film.force(drive.current, [x[4], x[5]], w).unwrap().force;
+        let ff = film.force(drive.current, [x[4], x[5]], w).unwrap();
+        let f = ff.force;
         let res_y = bm * (w[0] - x[2]) + k * (x[4] - x[0]) + 2.0 * kd * x[4] - drive.speed * bm * (x[1] - x[5]) - 2.0 * f[0];
         let res_z = bm * (w[1] - x[3]) + k * (x[5] - x[1]) + 2.0 * kd * x[5] + drive.speed * bm * (x[0] - x[4])
             - 2.0 * f[1] - m.rotor.disc_mass_kg * m.rotor.gravity_m_per_s2;
-        let scale = k * 1e-4 + 2.0 * f[0].hypot(f[1]);
-        prop_assert!(res_y.abs() < 1e-7 * scale && res_z.abs() < 1e-7 * scale, "residual ({res_y}, {res_z}) N");
+        // The residual as a velocity error, J⁻¹ G with J = b_M I − 2 ∂F/∂w, against the
+        // promised tenth of the default integrator tolerances (rtol 1e-8, atol 1e-11 m).
+        let j = ff.jacobian;
+        let (j00, j01, j10, j11) = (bm - 2.0 * j[0][0], -2.0 * j[0][1], -2.0 * j[1][0], bm - 2.0 * j[1][1]);
+        let det = j00 * j11 - j01 * j10;
+        let dw = [(j11 * res_y - j01 * res_z) / det, (j00 * res_z - j10 * res_y) / det];
+        let promised = 0.1 * (1e-8 * w[0].abs().max(w[1].abs())).max(1e-11 * drive.speed);
+        prop_assert!(dw[0].hypot(dw[1]) <= promised, "velocity error {dw:?} m/s > {promised:e} (residual ({res_y}, {res_z}) N)");
         prop_assert!(counters.newton.get() < 60);
     }
 
@@ -86,5 +93,63 @@ proptest! {
                 }
             }
         }
+    }
+}
+
+/// The journal Newton's stop assumes the film Jacobian it uses is accurate to e_J ≤ 2e-3
+/// on the states a run-up visits (`Rotordynamics::with_journal_tolerance`); this pins e_J
+/// against central differences of the discrete force at the default quadrature, over the
+/// currents a drop passes (worst measured 1.9e-3 at 0.02 A: the layer past the core
+/// border thins as the yield stress falls).
+#[test]
+fn film_jacobian_is_accurate_on_run_up_states() {
+    use mrsfd_core::{simulate, CurrentSchedule, SimulationOptions, SpeedSchedule};
+    let model = Model::article();
+    let dyn_ = dynamics(FilmModel::Biviscous);
+    let film = dyn_.film().unwrap();
+    let counters = Counters::default();
+    for current in [1.0, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01, 0.003, 0.001] {
+        let sim = simulate(
+            &model,
+            &SpeedSchedule::article_run_up(),
+            &CurrentSchedule::Constant { current_a: current },
+            &SimulationOptions {
+                t_end_s: 11.2,
+                ..SimulationOptions::default()
+            },
+        )
+        .unwrap();
+        let mut worst: f64 = 0.0;
+        for (k, x) in sim.history.state.iter().enumerate().step_by(53) {
+            let drive = Drive {
+                unbalance_angle: 0.0,
+                speed: sim.history.speed[k],
+                acceleration: 0.0,
+                current,
+            };
+            let w = dyn_
+                .journal_velocity(x, &drive, [0.0, 0.0], &counters)
+                .unwrap();
+            let rd = [x[4], x[5]];
+            let f = film.force(current, rd, w).unwrap();
+            let h = 1e-6 * w[0].hypot(w[1]);
+            let norm = f.jacobian[0][0].abs().max(f.jacobian[1][1].abs());
+            for j in 0..2 {
+                let (mut wp, mut wm) = (w, w);
+                wp[j] += h;
+                wm[j] -= h;
+                let fp = film.force(current, rd, wp).unwrap().force;
+                let fm = film.force(current, rd, wm).unwrap().force;
+                for i in 0..2 {
+                    let fd = (fp[i] - fm[i]) / (2.0 * h);
+                    worst = worst.max((fd - f.jacobian[i][j]).abs() / norm);
+                }
+            }
+        }
+        eprintln!("{current} A: film Jacobian relative error {worst:.2e}");
+        assert!(
+            worst < 2e-3,
+            "{current} A: film Jacobian relative error {worst:e}"
+        );
     }
 }

@@ -58,6 +58,7 @@ fn refined_quadrature_matches_brute_force_to_1e_9() {
     }
 }
 
+/// Diagnostic: `cargo test --release --test film_reference -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn print_errors_by_quadrature() {

@@ -25,21 +25,21 @@ fn solver_work_stays_within_the_snapshot() {
     let cases = [
         Snapshot {
             current: CurrentSchedule::Constant { current_a: 1.0 },
-            steps: 11678,
-            rhs: 15287,
-            film: 40104,
+            steps: 11559,
+            rhs: 15209,
+            film: 25582,
         },
         Snapshot {
             current: CurrentSchedule::Constant { current_a: 0.0 },
-            steps: 13797,
-            rhs: 18443,
-            film: 37204,
+            steps: 13579,
+            rhs: 18263,
+            film: 35524,
         },
         Snapshot {
             current: drop(10.5, 0.6),
-            steps: 9679,
-            rhs: 12255,
-            film: 25488,
+            steps: 9741,
+            rhs: 12270,
+            film: 20412,
         },
     ];
     for case in cases {
