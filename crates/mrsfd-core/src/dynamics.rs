@@ -51,8 +51,10 @@ pub struct Rotordynamics {
     journal_tolerance: JournalTolerance,
 }
 
-/// Bound on the relative error of the film Jacobian that the journal stop relies on.
-const FILM_JACOBIAN_ERROR: f64 = 2e-3;
+/// Bound on the relative error e_J of the film Jacobian that the journal stop relies on,
+/// at the default quadrature (measured worst: 1.9e-3 on run-up states, pinned in
+/// tests/dynamics.rs; 2.5e-3 over random states with the journal within 0.7 c).
+const FILM_JACOBIAN_ERROR: f64 = 3e-3;
 
 #[derive(Debug, Clone, Copy)]
 struct JournalTolerance {
@@ -97,10 +99,9 @@ impl Rotordynamics {
 
     /// Solve the journal equations to a tenth of the integrator's tolerances (relative
     /// `rtol`, absolute `atol_m` on displacements, so `atol_m · ω` on velocities): the
-    /// accepted w + d lies within e_J |d| of the root, e_J the relative error of the film
-    /// Jacobian, ≤ 2e-3 on the states of a run-up at the default quadrature (pinned in
-    /// tests/dynamics.rs). Measured, drop (10.5, 0.6) window: 10.7k → 8.7k film forces
-    /// against a fixed 1e-6 |w|, R the same to 1e-4 μm.
+    /// accepted w + d lies within e_J |d| of the root, e_J ≤ `FILM_JACOBIAN_ERROR` the
+    /// relative error of the film Jacobian. Measured, drop (10.5, 0.6) window: 10.7k →
+    /// 7.6k film forces against a fixed 1e-6 |w|, R the same to 1e-4 μm.
     pub fn with_journal_tolerance(mut self, rtol: f64, atol_m: f64) -> Self {
         self.journal_tolerance = JournalTolerance::matching(rtol, atol_m);
         self

@@ -604,18 +604,25 @@ impl Film {
             }
         }
 
+        // Inside the core the ratios are constant: those points need neither the knee
+        // stress (a pow) nor the table.
+        let core_ratios = law
+            .core_border()
+            .map(|a_border| law.load_ratios(0.5 * a_border));
         let mut acc = Accumulator::default();
-        let mut add = |theta: f64, weight: f64| {
+        let mut add = |theta: f64, weight: f64, in_core: bool| {
             let (s, c) = theta.sin_cos();
             let n = [vhat[0] * c + that[0] * s, vhat[1] * c + that[1] * s];
             let h = self.clearance - position[0] * n[0] - position[1] * n[1];
             let q = speed * c;
             let base = self.viscosity * self.length.powi(3) / (2.0 * h * h * h);
-            let (r1, r2) = if tau_c0 > 0.0 {
-                let tau_c = tau_c0 * h.powf(-self.yield_exponent);
-                law.load_ratios(6.0 * self.viscosity * q * self.length / (tau_c * h * h))
-            } else {
-                (1.0, 1.0)
+            let (r1, r2) = match core_ratios {
+                Some(ratios) if in_core => ratios,
+                _ if tau_c0 > 0.0 => {
+                    let tau_c = tau_c0 * h.powf(-self.yield_exponent);
+                    law.load_ratios(6.0 * self.viscosity * q * self.length / (tau_c * h * h))
+                }
+                _ => (1.0, 1.0),
             };
             acc.add(n, weight * base * q * r1, weight * base * r2);
         };
@@ -625,11 +632,22 @@ impl Film {
         if whole_arc_core || law.core_border().is_none() {
             // Smooth, or (Bingham) a square-root edge: one map at most.
             let depth = usize::from(law.jumps_at_arc_ends());
-            on_interval(&self.arc_rules[depth], -FRAC_PI_2, FRAC_PI_2, &mut add);
+            on_interval(
+                &self.arc_rules[depth],
+                -FRAC_PI_2,
+                FRAC_PI_2,
+                &mut |t, w| add(t, w, whole_arc_core),
+            );
         } else {
-            on_interval(&self.arc_rules[2], theta_lo, theta_hi, &mut add);
-            on_interval(&self.edge_rule, -FRAC_PI_2, theta_lo, &mut add);
-            on_interval(&self.edge_rule, theta_hi, FRAC_PI_2, &mut add);
+            on_interval(&self.arc_rules[2], theta_lo, theta_hi, &mut |t, w| {
+                add(t, w, false)
+            });
+            on_interval(&self.edge_rule, -FRAC_PI_2, theta_lo, &mut |t, w| {
+                add(t, w, true)
+            });
+            on_interval(&self.edge_rule, theta_hi, FRAC_PI_2, &mut |t, w| {
+                add(t, w, true)
+            });
         }
 
         let scale = -2.0 * self.radius;
@@ -687,16 +705,22 @@ impl Film {
             .max(1e-300);
         for _ in 0..100 {
             let (f, df) = f_df(sigma);
+            if f == 0.0 {
+                return sigma;
+            }
             if f > 0.0 {
                 hi = sigma;
             } else {
                 lo = sigma;
             }
+            // A Newton step onto a bracket end is kept: the end may be the root itself
+            // (f rounds to 0 there), and bisecting towards it would never stop.
             let mut next = sigma - f / df;
-            if !(next > lo && next < hi && next.is_finite()) {
+            if !(next >= lo && next <= hi && next.is_finite()) {
                 next = 0.5 * (lo + hi);
             }
-            if (next - sigma).abs() <= 1e-15 * sigma + 1e-300 {
+            // f carries the rounding of three logarithms (~1e-15): 1e-13 is its floor.
+            if (next - sigma).abs() <= 1e-13 * sigma + 1e-300 || hi - lo <= 1e-13 * hi {
                 return next;
             }
             sigma = next;

@@ -25,21 +25,21 @@ fn solver_work_stays_within_the_snapshot() {
     let cases = [
         Snapshot {
             current: CurrentSchedule::Constant { current_a: 1.0 },
-            steps: 11559,
-            rhs: 15209,
-            film: 25582,
+            steps: 11678,
+            rhs: 15286,
+            film: 26258,
         },
         Snapshot {
             current: CurrentSchedule::Constant { current_a: 0.0 },
-            steps: 13579,
-            rhs: 18263,
-            film: 35524,
+            steps: 13129,
+            rhs: 17933,
+            film: 35228,
         },
         Snapshot {
             current: drop(10.5, 0.6),
-            steps: 9741,
-            rhs: 12270,
-            film: 20412,
+            steps: 9672,
+            rhs: 12265,
+            film: 21032,
         },
     ];
     for case in cases {
