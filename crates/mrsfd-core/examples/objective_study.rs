@@ -1,6 +1,8 @@
 //! Cost and accuracy of one objective evaluation against the step tolerance and the film
-//! quadrature: `cargo run --release --example objective_study -- <rtol> <arc_points> [edge_points]`.
+//! quadrature: `cargo run --release --example objective_study -- <rtol> <arc_points> [edge_points] [repetitions]`.
 //! Prints R and the work for a few (T, ΔT) at ψ = 240° (window only, settled orbit shared).
+//! Timings on a shared machine are noisy; `valgrind --tool=cachegrind` on
+//! `... -- 1e-8 40 4 1` gives a deterministic instruction count.
 use mrsfd_core::objective::{RampTemplate, RunUpObjective};
 use mrsfd_core::*;
 use std::time::Instant;
@@ -10,6 +12,8 @@ fn main() {
     let rtol: f64 = args.get(1).map(|s| s.parse().unwrap()).unwrap_or(1e-8);
     let arc_points: usize = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(40);
     let edge_points: usize = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(4);
+    // Repetitions per point (the best time is kept); 1 for instruction counts under valgrind.
+    let repetitions: usize = args.get(4).map(|s| s.parse().unwrap()).unwrap_or(15);
     let mut options = SimulationOptions::default();
     options.control.rtol = rtol;
     options.control.atol_m = rtol * 1e-3;
@@ -29,7 +33,7 @@ fn main() {
     ] {
         let mut best = f64::INFINITY;
         let mut sim = None;
-        for _ in 0..15 {
+        for _ in 0..repetitions {
             let start = Instant::now();
             let s = objective.run(t, dt).unwrap();
             best = best.min(start.elapsed().as_secs_f64());

@@ -19,8 +19,9 @@
 use crate::error::{MrsfdError, Result};
 use crate::model::{FilmModel, Model, VACUUM_PERMEABILITY};
 use gauss_quad::GaussLegendre;
+use std::collections::HashMap;
 use std::f64::consts::{FRAC_PI_2, PI};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// Force of one damper on the journal and its Jacobian with respect to the
 /// journal velocity, `jacobian[i][j] = ∂F_i/∂v_j` (symmetric, negative semi-definite).
@@ -203,6 +204,26 @@ impl LoadTable {
     }
 }
 
+/// The table for ε, built once per process: it depends on ε alone, and building it
+/// (12k exact ratios, 240k cosines) cost ~10 % of an objective evaluation.
+fn shared_table(epsilon: f64, build: impl FnOnce() -> LoadTable) -> Arc<LoadTable> {
+    // A sweep over many oils must not grow this without bound.
+    const KEEP: usize = 64;
+    static TABLES: OnceLock<Mutex<HashMap<u64, Arc<LoadTable>>>> = OnceLock::new();
+    let tables = TABLES.get_or_init(Default::default);
+    let key = epsilon.to_bits();
+    if let Some(table) = tables.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+        return table.clone();
+    }
+    // Built outside the lock: two threads may both build it, with the same result.
+    let table = Arc::new(build());
+    let mut guard = tables.lock().unwrap_or_else(|e| e.into_inner());
+    if guard.len() >= KEEP {
+        guard.clear();
+    }
+    guard.entry(key).or_insert(table).clone()
+}
+
 /// η_C → ∞ (ε = 0): a rigid plug below the yield stress.
 #[derive(Debug, Clone)]
 pub struct Bingham {
@@ -260,9 +281,9 @@ impl Biviscous {
             }),
         };
         let exact = law.clone();
-        law.table = Arc::new(LoadTable::build(|d| {
-            exact.exact_load_ratios(2.0 * epsilon + d)
-        }));
+        law.table = shared_table(epsilon, || {
+            LoadTable::build(|d| exact.exact_load_ratios(2.0 * epsilon + d))
+        });
         law
     }
 
