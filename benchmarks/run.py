@@ -67,6 +67,43 @@ def batch_in_subprocess(threads: int, points: int) -> dict:
     return json.loads(out.stdout)
 
 
+def search_in_subprocess(threads: int, phases: list[float]) -> dict:
+    """The article's evolution search for each phase (mrsfd.optimize_phases)."""
+    code = (
+        "import json, time, mrsfd\n"
+        "t = time.perf_counter()\n"
+        f"sweep = mrsfd.optimize_phases({phases!r}, max_workers={threads})\n"
+        "wall = time.perf_counter() - t\n"
+        "print(json.dumps({'wall_s': wall,"
+        " 'evaluations': sum(r.evaluations for r in sweep.results),"
+        " 'R_um': [r.R_um for r in sweep.results]}))\n"
+    )
+    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    return json.loads(out.stdout)
+
+
+def points_of_one_phase(threads: int, repeats: int, points: int) -> dict:
+    """Per-point cost of R when one settled orbit serves many points, as in a search."""
+    code = (
+        "import json, time, numpy as np, mrsfd\n"
+        f"T = np.linspace(10.4, 10.6, {points}); dT = np.linspace(0.5, 0.7, {points})\n"
+        f"psi = np.full({points}, 240.0); best = float('inf')\n"
+        f"for _ in range({repeats}):\n"
+        "    t = time.perf_counter()\n"
+        "    table = mrsfd.evaluate_batch(start_s=T, duration_s=dT, unbalance_phase_deg=psi)\n"
+        "    best = min(best, time.perf_counter() - t)\n"
+        "print(json.dumps({'wall_s': best, 'steps': int(table.steps.sum())}))\n"
+    )
+    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    return json.loads(out.stdout)
+
+
 def scipy_case(span: float, current: float) -> dict:
     import scipy_baseline
 
@@ -130,6 +167,22 @@ def main(argv=None) -> None:
             f" {b['wall_s'] * 1e3:7.0f}ms {'':7s} {b['rhs']:7d} {b['film']:8d}"
             f"   -> {b['wall_s'] / b['span_s']:.1f} s per simulated s (extrapolated)"
         )
+    same_phase = points_of_one_phase(1, repeats, 12)
+    print(
+        f"objective in a search (12 points of psi 240 on one settled orbit, one core): "
+        f"{same_phase['wall_s'] / 12 * 1e3:.1f} ms per point, "
+        f"{same_phase['steps'] / 12:.0f} steps per point"
+    )
+    one_search = search_in_subprocess(1, [240.0])
+    print(
+        f"evolution search, psi 240 from (10.7, 0.4): {one_search['wall_s']:.2f} s "
+        f"({one_search['evaluations']} evaluations, R = {one_search['R_um'][0]:.3f} um)"
+    )
+    six = search_in_subprocess(2, [0.0, 60.0, 120.0, 180.0, 240.0, 300.0])
+    print(
+        f"six-phase sweep (0..300 deg), 2 threads: {six['wall_s']:.2f} s "
+        f"({six['evaluations']} evaluations)"
+    )
     points = 12 if args.quick else 24
     one = batch_in_subprocess(1, points)
     two = batch_in_subprocess(2, points)
