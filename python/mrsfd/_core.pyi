@@ -106,8 +106,8 @@ def film_force(
     current_a: float,
     position_m: tuple[float, float],
     velocity_m_s: tuple[float, float],
-    arc_points: int = 40,
-    edge_points: int = 4,
+    arc_points: int | None = None,
+    edge_points: int | None = None,
 ) -> _FilmForceDict: ...
 def simulate(
     model: dict[str, dict[str, Any]],

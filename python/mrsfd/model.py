@@ -270,8 +270,9 @@ def film_force(
     """The film force of one damper (SPEC §4) for a journal at ``position_m`` = (y_D, z_D) moving
     at ``velocity_m_s`` = (ẏ_D, ż_D), with coil current ``current_a``.
 
-    ``arc_points`` and ``edge_points`` set the quadrature over the squeezed half-arc and at its
-    cavitation edges; None takes the core's defaults.
+    ``arc_points`` and ``edge_points`` set the quadrature over the yielded part of the squeezed
+    half-arc and over the all-core strips at its ends, for a journal within 0.1 c of the centre
+    (both grow with the eccentricity beyond it); None takes the core's defaults (40 and 8).
     """
     model = Model() if model is None else model
     if not isinstance(model, Model):

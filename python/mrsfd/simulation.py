@@ -73,9 +73,9 @@ class SimulationOptions:
     atol: float | None = None
     #: The integrator (a Method, or its name).
     method: Method | None = None
-    #: Quadrature points over the squeezed half-arc of the film.
+    #: Quadrature points over the yielded arc of the film (journal within 0.1 c; more beyond).
     arc_points: int | None = None
-    #: Extra quadrature points at each cavitation edge.
+    #: Quadrature points over each all-core strip at the ends of the squeezed arc.
     edge_points: int | None = None
     #: Keep the time histories (False: only the scalars, in O(1) memory).
     record: bool = True

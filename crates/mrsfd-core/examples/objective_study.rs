@@ -2,7 +2,7 @@
 //! quadrature: `cargo run --release --example objective_study -- <rtol> <arc_points> [edge_points] [repetitions]`.
 //! Prints R and the work for a few (T, ΔT) at ψ = 240° (window only, settled orbit shared).
 //! Timings on a shared machine are noisy; `valgrind --tool=cachegrind` on
-//! `... -- 1e-8 40 4 1` gives a deterministic instruction count.
+//! `... -- 1e-8 32 8 1` gives a deterministic instruction count.
 use mrsfd_core::objective::{RampTemplate, RunUpObjective};
 use mrsfd_core::*;
 use std::time::Instant;
@@ -10,8 +10,9 @@ use std::time::Instant;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let rtol: f64 = args.get(1).map(|s| s.parse().unwrap()).unwrap_or(1e-8);
-    let arc_points: usize = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(40);
-    let edge_points: usize = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(4);
+    let base = FilmQuadrature::default();
+    let arc_points: usize = args.get(2).map_or(base.arc_points, |s| s.parse().unwrap());
+    let edge_points: usize = args.get(3).map_or(base.edge_points, |s| s.parse().unwrap());
     // Repetitions per point (the best time is kept); 1 for instruction counts under valgrind.
     let repetitions: usize = args.get(4).map(|s| s.parse().unwrap()).unwrap_or(15);
     let mut options = SimulationOptions::default();

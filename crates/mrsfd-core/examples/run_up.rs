@@ -21,7 +21,9 @@ fn main() {
         }
     };
     let rtol: f64 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(1e-8);
-    let points: usize = args.get(4).map(|s| s.parse().unwrap()).unwrap_or(24);
+    let points: usize = args
+        .get(4)
+        .map_or(FilmQuadrature::default().arc_points, |s| s.parse().unwrap());
     let mut options = SimulationOptions::default();
     options.control.method = method;
     options.control.rtol = rtol;

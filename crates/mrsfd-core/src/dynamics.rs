@@ -52,8 +52,8 @@ pub struct Rotordynamics {
 }
 
 /// Bound on the relative error e_J of the film Jacobian that the journal stop relies on,
-/// at the default quadrature (measured worst: 1.9e-3 on run-up states, pinned in
-/// tests/dynamics.rs; 2.5e-3 over random states with the journal within 0.7 c).
+/// at the default quadrature (measured worst: 1.9e-3 on run-up states, at small currents;
+/// pinned in tests/dynamics.rs).
 const FILM_JACOBIAN_ERROR: f64 = 3e-3;
 
 #[derive(Debug, Clone, Copy)]

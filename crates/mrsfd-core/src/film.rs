@@ -38,7 +38,8 @@ impl FilmForce {
     };
 }
 
-/// Numbers of quadrature points over the squeezed half circle.
+/// Numbers of quadrature points over the squeezed half circle, for a journal within
+/// 0.1 c of the centre; further out both grow with the eccentricity (`Film::rules`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FilmQuadrature {
     /// Gauss–Legendre points over the yielded (or whole) arc, after the cosine map.
@@ -49,10 +50,15 @@ pub struct FilmQuadrature {
 
 impl Default for FilmQuadrature {
     fn default() -> Self {
-        // 40 points: the eccentric reference cases agree to 1e-8 (tests/film_reference.rs).
+        // Against 200 + 32 points on random journal states: ≤ 5e-9 out to 0.95 c, and
+        // ≤ 2e-9 on the states of the article's run-ups (tests/film_properties.rs). The
+        // earlier 40 + 4 without the eccentricity ladder left 3e-7 in the wide all-core
+        // strips at 1 A and 5e-3 at 0.85 c. 32 arc points would hold 2e-8 for less work,
+        // but their film Jacobian is 5e-3 off at small currents (against 2e-3), which the
+        // journal Newton then pays for in iterations (measured: 20 % more film forces).
         FilmQuadrature {
             arc_points: 40,
-            edge_points: 4,
+            edge_points: 8,
         }
     }
 }
@@ -445,9 +451,48 @@ pub struct Film {
     yield_exponent: f64,
     law: FlowLawKind,
     quadrature: FilmQuadrature,
-    /// Unit-interval rules (node in [0, 1], weight) after 0, 1 and 2 cosine maps.
-    arc_rules: [Vec<(f64, f64)>; 3],
-    edge_rule: Vec<(f64, f64)>,
+    /// The rules of each level of the eccentricity ladder, fetched on first use.
+    rules: [OnceLock<Arc<Rules>>; RULE_LEVELS],
+}
+
+/// Unit-interval rules (node in [0, 1], weight) for the arc after 0, 1 and 2 cosine
+/// maps, and for the all-core strips.
+#[derive(Debug)]
+struct Rules {
+    arc: [Vec<(f64, f64)>; 3],
+    edge: Vec<(f64, f64)>,
+}
+
+/// Eccentricity up to which the base rules serve.
+const BASE_ECCENTRICITY: f64 = 0.1;
+/// The points grow as (pole distance ratio)^GROWTH: the measured need, less than the
+/// bound's exponent 1 (random states, fixed rules, 1e-8: 32 points at 0.1 c, 40 at 0.3 c,
+/// 48 at 0.5 c, ~70 at 0.75 c, ~100 at 0.85 c).
+const GROWTH: f64 = 0.7;
+/// Levels of rules, each 2^{1/4} times the points of the one before (16× at the top).
+const RULE_LEVELS: usize = 17;
+
+/// Rules for `quadrature` at ladder `level`, built once per process.
+fn shared_rules(quadrature: FilmQuadrature, level: usize) -> Arc<Rules> {
+    const KEEP: usize = 256;
+    type Key = (usize, usize, usize);
+    static RULES: OnceLock<Mutex<HashMap<Key, Arc<Rules>>>> = OnceLock::new();
+    let rules = RULES.get_or_init(Default::default);
+    let key = (quadrature.arc_points, quadrature.edge_points, level);
+    if let Some(r) = rules.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+        return r.clone();
+    }
+    let grow = |n: usize| ((n as f64) * 2f64.powf(level as f64 / 4.0)).round() as usize;
+    let (arc, edge) = (grow(quadrature.arc_points), grow(quadrature.edge_points));
+    let built = Arc::new(Rules {
+        arc: [0, 1, 2].map(|depth| unit_rule(arc, depth)),
+        edge: unit_rule(edge, 0),
+    });
+    let mut guard = rules.lock().unwrap_or_else(|e| e.into_inner());
+    if guard.len() >= KEEP {
+        guard.clear();
+    }
+    guard.entry(key).or_insert(built).clone()
 }
 
 /// Which side of the velocity direction the arc end lies on.
@@ -480,13 +525,27 @@ impl Film {
             yield_exponent: f.yield_stress_exponent,
             law,
             quadrature,
-            arc_rules: [0, 1, 2].map(|depth| unit_rule(quadrature.arc_points, depth)),
-            edge_rule: unit_rule(quadrature.edge_points, 0),
+            rules: Default::default(),
         }))
     }
 
     pub fn quadrature(&self) -> FilmQuadrature {
         self.quadrature
+    }
+
+    /// The rules for a journal at `eccentricity` = |r|/c. The film's 1/h³ has poles at
+    /// ± i arccosh(c/|r|) from the thinnest film, and a Gauss rule's error falls like
+    /// exp(−2 n × pole distance / interval): so past 0.1 c the points grow as
+    /// (arccosh(10) / arccosh(c/|r|))^GROWTH, in steps of 2^{1/4}. (Measured on random
+    /// states: a fixed rule lost six digits between 0.1 c and 0.85 c; the ladder keeps them.)
+    fn rules(&self, eccentricity: f64) -> &Rules {
+        let level = if eccentricity <= BASE_ECCENTRICITY {
+            0
+        } else {
+            let ratio = (1.0 / BASE_ECCENTRICITY).acosh() / (1.0 / eccentricity).acosh();
+            ((4.0 * GROWTH * ratio.log2()).ceil() as usize).min(RULE_LEVELS - 1)
+        };
+        self.rules[level].get_or_init(|| shared_rules(self.quadrature, level))
     }
 
     pub fn clearance(&self) -> f64 {
@@ -650,23 +709,21 @@ impl Film {
 
         let theta_lo = -FRAC_PI_2 + sigma_trailing;
         let theta_hi = FRAC_PI_2 - sigma_leading;
+        let rules = self.rules(position[0].hypot(position[1]) / self.clearance);
         if whole_arc_core || law.core_border().is_none() {
             // Smooth, or (Bingham) a square-root edge: one map at most.
             let depth = usize::from(law.jumps_at_arc_ends());
-            on_interval(
-                &self.arc_rules[depth],
-                -FRAC_PI_2,
-                FRAC_PI_2,
-                &mut |t, w| add(t, w, whole_arc_core),
-            );
+            on_interval(&rules.arc[depth], -FRAC_PI_2, FRAC_PI_2, &mut |t, w| {
+                add(t, w, whole_arc_core)
+            });
         } else {
-            on_interval(&self.arc_rules[2], theta_lo, theta_hi, &mut |t, w| {
+            on_interval(&rules.arc[2], theta_lo, theta_hi, &mut |t, w| {
                 add(t, w, false)
             });
-            on_interval(&self.edge_rule, -FRAC_PI_2, theta_lo, &mut |t, w| {
+            on_interval(&rules.edge, -FRAC_PI_2, theta_lo, &mut |t, w| {
                 add(t, w, true)
             });
-            on_interval(&self.edge_rule, theta_hi, FRAC_PI_2, &mut |t, w| {
+            on_interval(&rules.edge, theta_hi, FRAC_PI_2, &mut |t, w| {
                 add(t, w, true)
             });
         }

@@ -4,14 +4,16 @@
 
 use mrsfd_core::*;
 
-fn r_um(current: &CurrentSchedule, rtol: f64, arc_points: usize) -> f64 {
+/// R with the step tolerance `rtol` and `refine` times the default film quadrature.
+fn r_um(current: &CurrentSchedule, rtol: f64, refine: usize) -> f64 {
     let mut o = SimulationOptions {
         record: false,
         ..SimulationOptions::default()
     };
     o.control.rtol = rtol;
     o.control.atol_m = rtol * 1e-3;
-    o.quadrature.arc_points = arc_points;
+    o.quadrature.arc_points *= refine;
+    o.quadrature.edge_points *= refine;
     simulate(
         &Model::article(),
         &SpeedSchedule::article_run_up(),
@@ -25,12 +27,11 @@ fn r_um(current: &CurrentSchedule, rtol: f64, arc_points: usize) -> f64 {
 }
 
 fn assert_converged(current: CurrentSchedule) {
-    let base = SimulationOptions::default();
-    let (rtol, n) = (base.control.rtol, base.quadrature.arc_points);
-    let r0 = r_um(&current, rtol, n);
-    let r_tol = r_um(&current, rtol / 2.0, n);
-    let r_quad = r_um(&current, rtol, 2 * n);
-    let r_fine = r_um(&current, rtol / 10.0, 2 * n);
+    let rtol = SimulationOptions::default().control.rtol;
+    let r0 = r_um(&current, rtol, 1);
+    let r_tol = r_um(&current, rtol / 2.0, 1);
+    let r_quad = r_um(&current, rtol, 2);
+    let r_fine = r_um(&current, rtol / 10.0, 2);
     for (what, r) in [
         ("half tolerance", r_tol),
         ("double quadrature", r_quad),

@@ -3,6 +3,7 @@
 use mrsfd_core::film::{Biviscous, FlowLaw};
 use mrsfd_core::{Film, FilmModel, FilmQuadrature, Model};
 use proptest::prelude::*;
+use std::f64::consts::TAU;
 
 fn film_with(model: FilmModel, core_viscosity: f64) -> Film {
     let mut m = Model::article();
@@ -203,5 +204,56 @@ fn tabulated_load_ratios_match_the_exact_ones() {
         eprintln!("ε = {eps}: worst relative table error {worst:e}");
         // The exact ratios are themselves good to ~1e-12 (the closed forms lose two digits).
         assert!(worst < 2e-12, "ε = {eps}: worst relative error {worst:e}");
+    }
+}
+
+/// The default quadrature holds 1e-8 wherever the journal is: against 200 + 32 points on
+/// random states (eccentricity 0–0.95 c, 1e-5–0.1 m/s in any direction, 0–1 A). The rules
+/// grow with eccentricity (`Film::rules`); a fixed rule lost six digits by 0.85 c.
+#[test]
+fn default_quadrature_is_accurate_at_any_eccentricity() {
+    let model = Model::article();
+    let film = Film::new(&model, FilmQuadrature::default())
+        .unwrap()
+        .unwrap();
+    let fine = FilmQuadrature {
+        arc_points: 200,
+        edge_points: 32,
+    };
+    let fine = Film::new(&model, fine).unwrap().unwrap();
+    let mut seed: u64 = 7;
+    let mut uniform = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64) / (1u64 << 53) as f64
+    };
+    let mut worst = [0.0f64; 19];
+    for _ in 0..4000 {
+        let e = 0.95 * uniform();
+        let (a, va) = (TAU * uniform(), TAU * uniform());
+        let r = [1e-3 * e * a.cos(), 1e-3 * e * a.sin()];
+        let speed = 10f64.powf(-5.0 + 4.0 * uniform());
+        let v = [speed * va.cos(), speed * va.sin()];
+        let current = if uniform() < 0.1 {
+            0.0
+        } else {
+            10f64.powf(-3.0 + 3.0 * uniform())
+        };
+        let f0 = fine.force(current, r, v).unwrap().force;
+        let f = film.force(current, r, v).unwrap().force;
+        let bin = (e / 0.05) as usize;
+        worst[bin] = worst[bin].max((f[0] - f0[0]).hypot(f[1] - f0[1]) / f0[0].hypot(f0[1]));
+    }
+    eprintln!(
+        "worst relative error per 0.05 c of eccentricity: {:?}",
+        worst.map(|e| format!("{e:.1e}"))
+    );
+    for (bin, err) in worst.iter().enumerate() {
+        assert!(
+            *err < 3e-8,
+            "eccentricity {:.2} c: {err:e}",
+            0.05 * bin as f64
+        );
     }
 }

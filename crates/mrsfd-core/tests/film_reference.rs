@@ -41,9 +41,9 @@ fn relative_error(quadrature: FilmQuadrature) -> Vec<(String, f64)> {
 }
 
 #[test]
-fn default_quadrature_matches_brute_force_to_1e_7() {
+fn default_quadrature_matches_brute_force_to_1e_8() {
     for (label, err) in relative_error(FilmQuadrature::default()) {
-        assert!(err < 1e-7, "{label}: relative error {err:.3e}");
+        assert!(err < 1e-8, "{label}: relative error {err:.3e}");
     }
 }
 

@@ -31,9 +31,9 @@ fn solver_work_stays_within_the_snapshot() {
         },
         Snapshot {
             current: CurrentSchedule::Constant { current_a: 0.0 },
-            steps: 13129,
-            rhs: 17933,
-            film: 35228,
+            steps: 13320,
+            rhs: 17953,
+            film: 35399,
         },
         Snapshot {
             current: drop(10.5, 0.6),

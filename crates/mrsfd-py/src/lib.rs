@@ -446,15 +446,15 @@ fn critical_speeds<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (model, current_a, position_m, velocity_m_s, arc_points=40, edge_points=4))]
+#[pyo3(signature = (model, current_a, position_m, velocity_m_s, arc_points=None, edge_points=None))]
 fn film_force<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
     current_a: f64,
     position_m: (f64, f64),
     velocity_m_s: (f64, f64),
-    arc_points: usize,
-    edge_points: usize,
+    arc_points: Option<usize>,
+    edge_points: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model_from(model)?;
     for (name, v) in [
@@ -467,11 +467,12 @@ fn film_force<'py>(
         mrsfd_core::error::finite(name, v).map_err(to_py)?;
     }
     mrsfd_core::error::non_negative("current_a", current_a).map_err(to_py)?;
+    let base = FilmQuadrature::default();
     let film = Film::new(
         &m,
         FilmQuadrature {
-            arc_points,
-            edge_points,
+            arc_points: arc_points.unwrap_or(base.arc_points),
+            edge_points: edge_points.unwrap_or(base.edge_points),
         },
     )
     .map_err(to_py)?
