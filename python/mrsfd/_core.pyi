@@ -49,6 +49,7 @@ class _CriticalSpeedsDict(TypedDict):
 class _FilmForceDict(TypedDict):
     force_n: tuple[float, float]
     jacobian_n_s_per_m: _FloatArray
+    position_jacobian_n_per_m: _FloatArray
 
 class _SimulationDict(TypedDict):
     t_s: _FloatArray

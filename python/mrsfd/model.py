@@ -250,12 +250,15 @@ class Model:
 
 @dataclass(frozen=True, eq=False)
 class FilmForce:
-    """The force of one damper on the journal, and its Jacobian in the journal velocity."""
+    """The force of one damper on the journal, and its Jacobians in the journal velocity and
+    position."""
 
     #: (F_y, F_z) in N.
     force_n: tuple[float, float]
     #: ∂F/∂(ẏ_D, ż_D), a 2×2 array in N s/m.
     jacobian_n_s_per_m: np.ndarray
+    #: ∂F/∂(y_D, z_D), a 2×2 array in N/m.
+    position_jacobian_n_per_m: np.ndarray
 
 
 def film_force(
@@ -293,6 +296,7 @@ def film_force(
     return FilmForce(
         force_n=(float(fy), float(fz)),
         jacobian_n_s_per_m=np.asarray(out["jacobian_n_s_per_m"], dtype=float),
+        position_jacobian_n_per_m=np.asarray(out["position_jacobian_n_per_m"], dtype=float),
     )
 
 

@@ -225,6 +225,20 @@ def test_film_force_wrapper():
         column = (np.array(plus.force_n) - np.array(minus.force_n)) / (2 * h)
         np.testing.assert_allclose(refined.jacobian_n_s_per_m[:, j], column, rtol=1e-5)
         np.testing.assert_allclose(f.jacobian_n_s_per_m[:, j], column, rtol=0.1)
+    # And the position Jacobian is the derivative in (y_D, z_D).
+    assert f.position_jacobian_n_per_m.shape == (2, 2)
+    h = 1e-10
+    for j in range(2):
+        dr = list(position)
+        dr[j] += h
+        plus = mrsfd.film_force(current_a=0.5, position_m=tuple(dr), velocity_m_s=velocity, **fine)
+        dr[j] -= 2 * h
+        minus = mrsfd.film_force(current_a=0.5, position_m=tuple(dr), velocity_m_s=velocity, **fine)
+        column = (np.array(plus.force_n) - np.array(minus.force_n)) / (2 * h)
+        scale = np.abs(refined.position_jacobian_n_per_m).max()
+        np.testing.assert_allclose(
+            refined.position_jacobian_n_per_m[:, j], column, rtol=0, atol=1e-5 * scale
+        )
     with pytest.raises(mrsfd.InvalidInputError, match="position_m"):
         mrsfd.film_force(current_a=0.5, position_m=(1.0,), velocity_m_s=velocity)
     with pytest.raises(mrsfd.InvalidInputError, match="arc_points"):

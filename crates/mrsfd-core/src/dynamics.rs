@@ -252,8 +252,8 @@ impl Rotordynamics {
     }
 
     /// ∂(dx/dt)/∂x, by the implicit function theorem on the journal equations:
-    /// ∂w/∂x = −J⁻¹ ∂G/∂x with J = b_M I − 2 ∂F/∂w. Only ∂F/∂r_D is differenced
-    /// (two film forces); everything else is exact.
+    /// ∂w/∂x = −J⁻¹ ∂G/∂x with J = b_M I − 2 ∂F/∂w; ∂F/∂w and ∂F/∂r_D come with the
+    /// film force (one evaluation; differencing ∂F/∂r_D cost two more, 6 % of a run).
     pub fn jacobian(
         &self,
         x: &[f64; 6],
@@ -295,21 +295,9 @@ impl Rotordynamics {
             }
             (Some(film), _) => {
                 let rd = [x[4], x[5]];
-                counters.film.set(counters.film.get() + 3);
-                let fw = film.force(drive.current, rd, w)?.jacobian;
-                let h = 1e-7 * self.clearance;
-                let mut fr = [[0.0; 2]; 2];
-                for j in 0..2 {
-                    let mut rp = rd;
-                    rp[j] += h;
-                    let fp = film.force(drive.current, rp, w)?.force;
-                    let mut rm = rd;
-                    rm[j] -= h;
-                    let fm = film.force(drive.current, rm, w)?.force;
-                    for i in 0..2 {
-                        fr[i][j] = (fp[i] - fm[i]) / (2.0 * h);
-                    }
-                }
+                counters.film.set(counters.film.get() + 1);
+                let f = film.force(drive.current, rd, w)?;
+                let (fw, fr) = (f.jacobian, f.position_jacobian);
                 let j00 = bm - 2.0 * fw[0][0];
                 let j01 = -2.0 * fw[0][1];
                 let j10 = -2.0 * fw[1][0];

@@ -23,18 +23,21 @@ use std::collections::HashMap;
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::sync::{Arc, Mutex, OnceLock};
 
-/// Force of one damper on the journal and its Jacobian with respect to the
-/// journal velocity, `jacobian[i][j] = ∂F_i/∂v_j` (symmetric, negative semi-definite).
+/// Force of one damper on the journal and its Jacobians with respect to the journal
+/// velocity, `jacobian[i][j] = ∂F_i/∂v_j` (symmetric, negative semi-definite), and
+/// position, `position_jacobian[i][j] = ∂F_i/∂r_j` (symmetric).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilmForce {
     pub force: [f64; 2],
     pub jacobian: [[f64; 2]; 2],
+    pub position_jacobian: [[f64; 2]; 2],
 }
 
 impl FilmForce {
     pub const ZERO: FilmForce = FilmForce {
         force: [0.0; 2],
         jacobian: [[0.0; 2]; 2],
+        position_jacobian: [[0.0; 2]; 2],
     };
 }
 
@@ -651,6 +654,7 @@ impl Film {
             return Ok(FilmForce {
                 force: [0.0; 2],
                 jacobian: self.rest_jacobian(eta_eff, position),
+                position_jacobian: [[0.0; 2]; 2],
             });
         }
         let vhat = [velocity[0] / speed, velocity[1] / speed];
@@ -704,7 +708,11 @@ impl Film {
                 }
                 _ => (1.0, 1.0),
             };
-            acc.add(n, weight * base * q * r1, weight * base * r2);
+            // ∂W/∂h at fixed q: base ∝ h⁻³, A ∝ h^{n_y − 2}, and A r₁'(A) = r₂ − r₁
+            // (from ∂W/∂q = base r₂).
+            let load = base * q * r1;
+            let load_per_h = (-3.0 * load + base * q * (r2 - r1) * (self.yield_exponent - 2.0)) / h;
+            acc.add(n, weight * load, weight * base * r2, weight * load_per_h);
         };
 
         let theta_lo = -FRAC_PI_2 + sigma_trailing;
@@ -729,11 +737,16 @@ impl Film {
         }
 
         let scale = -2.0 * self.radius;
+        // ∂h/∂r = −n, so ∂F/∂r = −scale Σ w ∂W/∂h n nᵀ (the arc turns with v only).
         let mut out = FilmForce {
             force: [scale * acc.fy, scale * acc.fz],
             jacobian: [
                 [scale * acc.jyy, scale * acc.jyz],
                 [scale * acc.jyz, scale * acc.jzz],
+            ],
+            position_jacobian: [
+                [-scale * acc.pyy, -scale * acc.pyz],
+                [-scale * acc.pyz, -scale * acc.pzz],
             ],
         };
         if law.jumps_at_arc_ends() {
@@ -814,16 +827,23 @@ struct Accumulator {
     jyy: f64,
     jyz: f64,
     jzz: f64,
+    pyy: f64,
+    pyz: f64,
+    pzz: f64,
 }
 
 impl Accumulator {
+    /// One point: its load W, ∂W/∂q and ∂W/∂h (quadrature weight included).
     #[inline]
-    fn add(&mut self, n: [f64; 2], load: f64, load_rate: f64) {
+    fn add(&mut self, n: [f64; 2], load: f64, load_rate: f64, load_per_h: f64) {
         self.fy += load * n[0];
         self.fz += load * n[1];
         self.jyy += load_rate * n[0] * n[0];
         self.jyz += load_rate * n[0] * n[1];
         self.jzz += load_rate * n[1] * n[1];
+        self.pyy += load_per_h * n[0] * n[0];
+        self.pyz += load_per_h * n[0] * n[1];
+        self.pzz += load_per_h * n[1] * n[1];
     }
 }
 

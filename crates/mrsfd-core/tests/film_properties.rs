@@ -90,6 +90,35 @@ proptest! {
         prop_assert!(j[0][0] < 0.0 && j[1][1] < 0.0 && j[0][0] * j[1][1] - j[0][1] * j[1][0] > 0.0);
         prop_assert!((j[0][1] - j[1][0]).abs() <= 1e-12 * j[0][0].abs());
     }
+
+    /// ∂F/∂r from the quadrature (∂W/∂h per angle) matches central differences in the
+    /// journal position, at the default rules (they do not change below 0.1 c) and, beyond,
+    /// at a fine rule; symmetric.
+    #[test]
+    fn position_jacobian_matches_finite_differences((i, r, v) in journal_state()) {
+        let mut m = Model::article();
+        m.damper.film_model = FilmModel::Biviscous;
+        let film = Film::new(&m, FilmQuadrature { arc_points: 160, edge_points: 16 }).unwrap().unwrap();
+        let f = film.force(i, r, v).unwrap();
+        let j = f.position_jacobian;
+        // Steps along r stay on one rule of the eccentricity ladder (levels change at
+        // radii, and a step of 1e-9 c across one is rare enough to skip).
+        let h = 1e-9 * 1e-3;
+        let scale = j[0][0].abs().max(j[1][1].abs()).max(j[0][1].abs());
+        for col in 0..2 {
+            let (mut rp, mut rm) = (r, r);
+            rp[col] += h;
+            rm[col] -= h;
+            let fp = film.force(i, rp, v).unwrap().force;
+            let fm = film.force(i, rm, v).unwrap().force;
+            for row in 0..2 {
+                let fd = (fp[row] - fm[row]) / (2.0 * h);
+                prop_assert!((fd - j[row][col]).abs() <= 1e-4 * scale,
+                    "∂F/∂r[{row}][{col}] = {} vs FD {fd}", j[row][col]);
+            }
+        }
+        prop_assert!((j[0][1] - j[1][0]).abs() <= 1e-12 * scale);
+    }
 }
 
 /// Pressure, its gradient and the flow are continuous at the core border (eq. (3)–(4)):

@@ -488,6 +488,9 @@ fn film_force<'py>(
     out.set_item("force_n", (f.force[0], f.force[1]))?;
     let jac = PyArray2::from_vec2(py, &[f.jacobian[0].to_vec(), f.jacobian[1].to_vec()])?;
     out.set_item("jacobian_n_s_per_m", jac)?;
+    let p = &f.position_jacobian;
+    let position_jac = PyArray2::from_vec2(py, &[p[0].to_vec(), p[1].to_vec()])?;
+    out.set_item("position_jacobian_n_per_m", position_jac)?;
     Ok(out)
 }
 
