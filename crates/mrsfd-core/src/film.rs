@@ -693,25 +693,28 @@ impl Film {
         let core_ratios = law
             .core_border()
             .map(|a_border| law.load_ratios(0.5 * a_border));
+        let m = self.yield_exponent - 2.0;
+        let half_eta_l3 = 0.5 * self.viscosity * self.length.powi(3);
         let mut acc = Accumulator::default();
+        // One division and one power per angle (the direct form had three divisions and
+        // a power; measured 3 % of an objective).
         let mut add = |theta: f64, weight: f64, in_core: bool| {
             let (s, c) = theta.sin_cos();
             let n = [vhat[0] * c + that[0] * s, vhat[1] * c + that[1] * s];
             let h = self.clearance - position[0] * n[0] - position[1] * n[1];
             let q = speed * c;
-            let base = self.viscosity * self.length.powi(3) / (2.0 * h * h * h);
+            let inv_h = 1.0 / h;
+            // W = η L³ q r₁(A) / (2 h³), A = a0 cos θ h^{n_y − 2}.
+            let base = half_eta_l3 * inv_h * inv_h * inv_h;
             let (r1, r2) = match core_ratios {
                 Some(ratios) if in_core => ratios,
-                _ if tau_c0 > 0.0 => {
-                    let tau_c = tau_c0 * h.powf(-self.yield_exponent);
-                    law.load_ratios(6.0 * self.viscosity * q * self.length / (tau_c * h * h))
-                }
+                _ if tau_c0 > 0.0 => law.load_ratios(a0 * c * h.powf(m)),
                 _ => (1.0, 1.0),
             };
             // ∂W/∂h at fixed q: base ∝ h⁻³, A ∝ h^{n_y − 2}, and A r₁'(A) = r₂ − r₁
             // (from ∂W/∂q = base r₂).
             let load = base * q * r1;
-            let load_per_h = (-3.0 * load + base * q * (r2 - r1) * (self.yield_exponent - 2.0)) / h;
+            let load_per_h = (-3.0 * load + base * q * (r2 - r1) * m) * inv_h;
             acc.add(n, weight * load, weight * base * r2, weight * load_per_h);
         };
 
