@@ -133,17 +133,17 @@ pub struct Biviscous {
 const TABLE_MIN_EXPONENT: i32 = -110;
 const TABLE_MAX_EXPONENT: i32 = 41;
 /// Each octave is cut into 2^TABLE_SUB_BITS equal pieces of the mantissa.
-const TABLE_SUB_BITS: u32 = 3;
+const TABLE_SUB_BITS: u32 = 5;
 /// Chebyshev coefficients per piece and ratio.
-const TABLE_DEGREE: usize = 10;
+const TABLE_DEGREE: usize = 7;
 
 /// r₁ and r₂ depend on A alone (for a given ε), so one table serves every angle, film
-/// thickness and current. Each eighth of an octave of d = A − 2ε holds a Chebyshev series
+/// thickness and current. Each 32nd of an octave of d = A − 2ε holds a Chebyshev series
 /// in the mantissa: the lookup is bit arithmetic and two Clenshaw sums, no root and no
 /// logarithm. (Measured: the exact cubic root and integrals were 58 % of a run-up at 1 A;
 /// whole octaves of degree 20 then were 39 % of a window at 1 A, the Clenshaw sums being
-/// one long dependent chain: eighths of degree 10 keep the 2e-12 and halve the chain.
-/// The nearest singularity, d = 0, sits 17 half-widths from the first eighth.)
+/// one long dependent chain. Eighths at degree 10, sixteenths at 8 and 32nds at 7 all keep
+/// 1e-12, at 18.0, 17.4 and 17.0 ms per objective; the table is 0.5 MB, built once.)
 #[derive(Debug)]
 struct LoadTable {
     coefficients: Vec<[[f64; TABLE_DEGREE]; 2]>,

@@ -4,7 +4,8 @@
 //! Regenerate: `cargo test -p mrsfd-core --test solver_work -- --nocapture` (it prints the
 //! counts; the release build's `run_up` example can differ by a few per cent at 0 A, where
 //! the last bits of `powi` steer a handful of step rejections; the 0 A count moves by a few
-//! per cent under any last-bit change of the film force for that reason).
+//! per cent under any last-bit change of the film force for that reason, so it is pinned at
+//! the top of the range seen: 12.8k–13.8k steps).
 
 use mrsfd_core::*;
 
