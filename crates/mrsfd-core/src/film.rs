@@ -459,11 +459,14 @@ pub struct Film {
 }
 
 /// Unit-interval rules (node in [0, 1], weight) for the arc after 0, 1 and 2 cosine
-/// maps, and for the all-core strips.
+/// maps, and for the all-core strips; and the arc rules laid on the whole half circle
+/// θ ∈ [−π/2, π/2] as ((sin θ, cos θ), weight), whose angles never move. (Most calls of a
+/// run-up integrate the whole half circle: at 0 A, or with the core everywhere.)
 #[derive(Debug)]
 struct Rules {
     arc: [Vec<(f64, f64)>; 3],
     edge: Vec<(f64, f64)>,
+    half_circle: [Vec<((f64, f64), f64)>; 3],
 }
 
 /// Eccentricity up to which the base rules serve.
@@ -487,9 +490,16 @@ fn shared_rules(quadrature: FilmQuadrature, level: usize) -> Arc<Rules> {
     }
     let grow = |n: usize| ((n as f64) * 2f64.powf(level as f64 / 4.0)).round() as usize;
     let (arc, edge) = (grow(quadrature.arc_points), grow(quadrature.edge_points));
+    let rules_on_arc = [0, 1, 2].map(|depth| unit_rule(arc, depth));
+    let half_circle = rules_on_arc.clone().map(|rule| {
+        rule.iter()
+            .map(|&(t, w)| ((PI * t - FRAC_PI_2).sin_cos(), PI * w))
+            .collect()
+    });
     let built = Arc::new(Rules {
-        arc: [0, 1, 2].map(|depth| unit_rule(arc, depth)),
+        arc: rules_on_arc,
         edge: unit_rule(edge, 0),
+        half_circle,
     });
     let mut guard = rules.lock().unwrap_or_else(|e| e.into_inner());
     if guard.len() >= KEEP {
@@ -698,8 +708,8 @@ impl Film {
         let mut acc = Accumulator::default();
         // One division and one power per angle (the direct form had three divisions and
         // a power; measured 3 % of an objective).
-        let mut add = |theta: f64, weight: f64, in_core: bool| {
-            let (s, c) = theta.sin_cos();
+        // (sin θ, cos θ) of the angle, its weight, and whether it lies in the core.
+        let mut add = |(s, c): (f64, f64), weight: f64, in_core: bool| {
             let n = [vhat[0] * c + that[0] * s, vhat[1] * c + that[1] * s];
             let h = self.clearance - position[0] * n[0] - position[1] * n[1];
             let q = speed * c;
@@ -724,18 +734,18 @@ impl Film {
         if whole_arc_core || law.core_border().is_none() {
             // Smooth, or (Bingham) a square-root edge: one map at most.
             let depth = usize::from(law.jumps_at_arc_ends());
-            on_interval(&rules.arc[depth], -FRAC_PI_2, FRAC_PI_2, &mut |t, w| {
-                add(t, w, whole_arc_core)
-            });
+            for &(trig, w) in &rules.half_circle[depth] {
+                add(trig, w, whole_arc_core);
+            }
         } else {
             on_interval(&rules.arc[2], theta_lo, theta_hi, &mut |t, w| {
-                add(t, w, false)
+                add(t.sin_cos(), w, false)
             });
             on_interval(&rules.edge, -FRAC_PI_2, theta_lo, &mut |t, w| {
-                add(t, w, true)
+                add(t.sin_cos(), w, true)
             });
             on_interval(&rules.edge, theta_hi, FRAC_PI_2, &mut |t, w| {
-                add(t, w, true)
+                add(t.sin_cos(), w, true)
             });
         }
 
