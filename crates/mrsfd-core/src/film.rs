@@ -687,22 +687,54 @@ impl Film {
         let (mut sigma_trailing, mut sigma_leading) = (0.0, 0.0);
         let mut whole_arc_core = false;
         if let Some(a_border) = law.core_border() {
-            let a_centre = a0 * h_at(0.0).powf(self.yield_exponent - 2.0);
-            if a_centre <= a_border {
+            let m = self.yield_exponent - 2.0;
+            // The yielded part of the arc lies about the largest A: the centre θ = 0 unless
+            // the journal sits off the velocity direction and the film is near its core
+            // threshold there (then A peaks towards the thinner film).
+            let mut peak = 0.0;
+            let mut a_peak = a0 * h_at(0.0).powf(m);
+            if a_peak <= a_border {
+                let eccentricity = r_along.hypot(r_across) / self.clearance;
+                let h_extreme = self.clearance * (1.0 - eccentricity.copysign(-m));
+                if a0 * h_extreme.powf(m) > a_border {
+                    peak = self.largest_load_parameter_angle(r_along, r_across);
+                    a_peak = a0 * peak.cos() * h_at(peak).powf(m);
+                }
+            }
+            if a_peak <= a_border {
                 whole_arc_core = true;
             } else {
-                sigma_trailing =
-                    self.core_border_angle(a0, a_border, r_along, r_across, ArcEnd::Trailing);
-                sigma_leading =
-                    self.core_border_angle(a0, a_border, r_along, r_across, ArcEnd::Leading);
+                sigma_trailing = self.core_border_angle(
+                    a0,
+                    a_border,
+                    r_along,
+                    r_across,
+                    ArcEnd::Trailing,
+                    FRAC_PI_2 + peak,
+                );
+                sigma_leading = self.core_border_angle(
+                    a0,
+                    a_border,
+                    r_along,
+                    r_across,
+                    ArcEnd::Leading,
+                    FRAC_PI_2 - peak,
+                );
             }
         }
 
         // Inside the core the ratios are constant: those points need neither the knee
-        // stress (a pow) nor the table.
+        // stress (a pow) nor the table. The end strips are certain core while ln A =
+        // ln sin σ + m ln h + const rises from the arc end (σ = 0), which holds while
+        // cot σ > |m| ε/(1 − ε) with ε = |r|/c and m = n_y − 2; past that the strip points
+        // are tested like the rest. (Skipping on one angle's test alone was 2.5e-2 off at
+        // 0.7 c: tests/film_properties.rs.)
         let core_ratios = law
             .core_border()
             .map(|a_border| law.load_ratios(0.5 * a_border));
+        let m_abs = (self.yield_exponent - 2.0).abs();
+        let eccentricity = position[0].hypot(position[1]) / self.clearance;
+        let strip_is_core = |sigma: f64| sigma.tan() * m_abs * eccentricity < 1.0 - eccentricity;
         let m = self.yield_exponent - 2.0;
         let half_eta_l3 = 0.5 * self.viscosity * self.length.powi(3);
         let mut acc = Accumulator::default();
@@ -741,11 +773,13 @@ impl Film {
             on_interval(&rules.arc[2], theta_lo, theta_hi, &mut |t, w| {
                 add(t.sin_cos(), w, false)
             });
+            let trailing_core = strip_is_core(sigma_trailing);
             on_interval(&rules.edge, -FRAC_PI_2, theta_lo, &mut |t, w| {
-                add(t.sin_cos(), w, true)
+                add(t.sin_cos(), w, trailing_core)
             });
+            let leading_core = strip_is_core(sigma_leading);
             on_interval(&rules.edge, theta_hi, FRAC_PI_2, &mut |t, w| {
-                add(t.sin_cos(), w, true)
+                add(t.sin_cos(), w, leading_core)
             });
         }
 
@@ -777,6 +811,51 @@ impl Film {
         Ok(out)
     }
 
+    /// The angle of the largest load parameter A(θ) ∝ cos θ h(θ)^{n_y − 2} on the arc:
+    /// the root of d ln A/dθ = −tan θ + m h'/h, which falls from +∞ to −∞ across the arc
+    /// (Illinois regula falsi; the first root from the centre if there are several).
+    fn largest_load_parameter_angle(&self, r_along: f64, r_across: f64) -> f64 {
+        let m = self.yield_exponent - 2.0;
+        let slope = |theta: f64| {
+            let (s, c) = theta.sin_cos();
+            let h = self.clearance - r_along * c - r_across * s;
+            let dh = r_along * s - r_across * c;
+            -s / c + m * dh / h
+        };
+        // Bracket from the centre towards the side the slope points to.
+        let s0 = slope(0.0);
+        let (mut a, mut b) = if s0 > 0.0 {
+            (0.0, FRAC_PI_2 * (1.0 - 1e-12))
+        } else {
+            (-FRAC_PI_2 * (1.0 - 1e-12), 0.0)
+        };
+        let (mut fa, mut fb) = (slope(a), slope(b));
+        let mut side = 0;
+        for _ in 0..100 {
+            let t = (a * fb - b * fa) / (fb - fa);
+            let ft = slope(t);
+            if ft == 0.0 || (b - a) <= 1e-12 {
+                return t;
+            }
+            if ft > 0.0 {
+                a = t;
+                fa = ft;
+                if side == 1 {
+                    fb *= 0.5;
+                }
+                side = 1;
+            } else {
+                b = t;
+                fb = ft;
+                if side == -1 {
+                    fa *= 0.5;
+                }
+                side = -1;
+            }
+        }
+        0.5 * (a + b)
+    }
+
     /// Distance σ from an arc end to where A(θ) = a_border, by safeguarded Newton
     /// on ln A − ln a_border, which is close to linear in ln σ near the end.
     fn core_border_angle(
@@ -786,6 +865,7 @@ impl Film {
         r_along: f64,
         r_across: f64,
         end: ArcEnd,
+        bracket_end: f64,
     ) -> f64 {
         let sign = match end {
             ArcEnd::Trailing => -1.0,
@@ -801,12 +881,12 @@ impl Film {
             let df = c / s + m * dh / h;
             (f, df)
         };
-        let (mut lo, mut hi) = (0.0_f64, FRAC_PI_2);
+        let (mut lo, mut hi) = (0.0_f64, bracket_end);
         let h_end = self.clearance - r_across * sign;
         let mut sigma = ((a_border / a0) * h_end.powf(-m))
             .min(1.0)
             .asin()
-            .max(1e-300);
+            .clamp(1e-300, 0.5 * bracket_end);
         for _ in 0..100 {
             let (f, df) = f_df(sigma);
             if f == 0.0 {

@@ -286,3 +286,62 @@ fn default_quadrature_is_accurate_at_any_eccentricity() {
         );
     }
 }
+
+/// Where the film is core, the quadrature skips the yield test; near the core threshold at
+/// high eccentricity the largest A is off the velocity direction, so "core at the centre"
+/// does not mean "core everywhere" (skipping on that test alone was 2.5e-2 off at 0.7 c,
+/// and not splitting the arc at the off-centre yielded part 2.6e-6). Against a direct
+/// Simpson sum of the axial load over 160 000 angles (no split, no skip: `Film::axial_load`
+/// at each angle; good to ~4e-9 here, 2e-7 at 40 000).
+#[test]
+fn force_near_the_core_threshold_matches_a_direct_sum() {
+    let model = Model::article();
+    let film = Film::new(&model, FilmQuadrature::default())
+        .unwrap()
+        .unwrap();
+    let (c, radius) = (model.damper.clearance_m, 0.5 * model.damper.gap_diameter_m);
+    let direct = |current: f64, r: [f64; 2], v: [f64; 2]| {
+        let speed = v[0].hypot(v[1]);
+        let (vh, th) = ([v[0] / speed, v[1] / speed], [-v[1] / speed, v[0] / speed]);
+        let n_steps = 160_000;
+        let dt = std::f64::consts::PI / n_steps as f64;
+        let mut f = [0.0; 2];
+        for k in 0..=n_steps {
+            let theta = -std::f64::consts::FRAC_PI_2 + k as f64 * dt;
+            let (s, co) = theta.sin_cos();
+            let n = [vh[0] * co + th[0] * s, vh[1] * co + th[1] * s];
+            let h = c - r[0] * n[0] - r[1] * n[1];
+            let w = film.axial_load(current, h, speed * co);
+            // Simpson weights.
+            let weight = if k == 0 || k == n_steps {
+                1.0
+            } else if k % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            } * dt
+                / 3.0;
+            f[0] += weight * w * n[0];
+            f[1] += weight * w * n[1];
+        }
+        [-2.0 * radius * f[0], -2.0 * radius * f[1]]
+    };
+    let mut worst: f64 = 0.0;
+    for (k, ecc) in [0.3, 0.5, 0.7, 0.85].iter().enumerate() {
+        for j in 0..12 {
+            // Journal off to the side of the velocity (r_across ≠ 0), speeds spanning the
+            // threshold between an all-core and a partly yielded film.
+            let angle = 0.4 + 0.5 * j as f64;
+            let r = [ecc * c * angle.cos(), ecc * c * angle.sin()];
+            let speed = 10f64.powf(-6.0 + 0.4 * j as f64 + 0.1 * k as f64);
+            let v = [speed, 0.0];
+            let current = 0.5;
+            let f0 = direct(current, r, v);
+            let f = film.force(current, r, v).unwrap().force;
+            let err = (f[0] - f0[0]).hypot(f[1] - f0[1]) / f0[0].hypot(f0[1]);
+            worst = worst.max(err);
+        }
+    }
+    eprintln!("worst relative difference from the direct sum: {worst:.1e}");
+    assert!(worst < 2e-8, "{worst:e}");
+}
