@@ -32,6 +32,13 @@ fn assert_converged(current: CurrentSchedule) {
     let r_tol = r_um(&current, rtol / 2.0, 1);
     let r_quad = r_um(&current, rtol, 2);
     let r_fine = r_um(&current, rtol / 10.0, 2);
+    eprintln!(
+        "{current:?}: R = {r0:.4} um; moves: half tolerance {:+.1e}, double quadrature {:+.1e}, \
+         both with tolerance / 10 {:+.1e} um",
+        r_tol - r0,
+        r_quad - r0,
+        r_fine - r0
+    );
     for (what, r) in [
         ("half tolerance", r_tol),
         ("double quadrature", r_quad),
