@@ -47,7 +47,7 @@ pub struct Rotordynamics {
     support: FilmModel,
     clearance: f64,
     film: Option<Film>,
-    /// Journal Newton stops when its step is below this (relative to |w|, m/s per rad/s).
+    /// Where the journal Newton stops (`with_journal_tolerance`).
     journal_tolerance: JournalTolerance,
 }
 
@@ -56,9 +56,11 @@ pub struct Rotordynamics {
 /// pinned in tests/dynamics.rs).
 const FILM_JACOBIAN_ERROR: f64 = 3e-3;
 
+/// The journal Newton stops when its step is below max(relative |w|, per_speed ω).
 #[derive(Debug, Clone, Copy)]
 struct JournalTolerance {
     relative: f64,
+    /// m/s per rad/s.
     per_speed: f64,
 }
 

@@ -213,8 +213,8 @@ impl LoadTable {
     }
 }
 
-/// The table for ε, built once per process: it depends on ε alone, and building it
-/// (12k exact ratios, 240k cosines) cost ~10 % of an objective evaluation.
+/// The table for ε, built once per process: it depends on ε alone (34k exact ratios;
+/// built per run, the earlier 20-degree octave table was ~10 % of an objective).
 fn shared_table(epsilon: f64, build: impl FnOnce() -> LoadTable) -> Arc<LoadTable> {
     // A sweep over many oils must not grow this without bound.
     const KEEP: usize = 64;
@@ -686,15 +686,15 @@ impl Film {
         // Split the arc where the core border reaches the end plane.
         let (mut sigma_trailing, mut sigma_leading) = (0.0, 0.0);
         let mut whole_arc_core = false;
+        let m = self.yield_exponent - 2.0;
+        let eccentricity = position[0].hypot(position[1]) / self.clearance;
         if let Some(a_border) = law.core_border() {
-            let m = self.yield_exponent - 2.0;
             // The yielded part of the arc lies about the largest A: the centre θ = 0 unless
             // the journal sits off the velocity direction and the film is near its core
             // threshold there (then A peaks towards the thinner film).
             let mut peak = 0.0;
             let mut a_peak = a0 * h_at(0.0).powf(m);
             if a_peak <= a_border {
-                let eccentricity = r_along.hypot(r_across) / self.clearance;
                 let h_extreme = self.clearance * (1.0 - eccentricity.copysign(-m));
                 if a0 * h_extreme.powf(m) > a_border {
                     peak = self.largest_load_parameter_angle(r_along, r_across);
@@ -732,15 +732,12 @@ impl Film {
         let core_ratios = law
             .core_border()
             .map(|a_border| law.load_ratios(0.5 * a_border));
-        let m_abs = (self.yield_exponent - 2.0).abs();
-        let eccentricity = position[0].hypot(position[1]) / self.clearance;
-        let strip_is_core = |sigma: f64| sigma.tan() * m_abs * eccentricity < 1.0 - eccentricity;
-        let m = self.yield_exponent - 2.0;
+        let strip_is_core = |sigma: f64| sigma.tan() * m.abs() * eccentricity < 1.0 - eccentricity;
         let half_eta_l3 = 0.5 * self.viscosity * self.length.powi(3);
         let mut acc = Accumulator::default();
-        // One division and one power per angle (the direct form had three divisions and
-        // a power; measured 3 % of an objective).
-        // (sin θ, cos θ) of the angle, its weight, and whether it lies in the core.
+        // One angle, given as (sin θ, cos θ), with its weight and whether it is certain core;
+        // one division and one power per angle (the direct form had three divisions and a
+        // power: 3 % of an objective).
         let mut add = |(s, c): (f64, f64), weight: f64, in_core: bool| {
             let n = [vhat[0] * c + that[0] * s, vhat[1] * c + that[1] * s];
             let h = self.clearance - position[0] * n[0] - position[1] * n[1];
@@ -762,7 +759,7 @@ impl Film {
 
         let theta_lo = -FRAC_PI_2 + sigma_trailing;
         let theta_hi = FRAC_PI_2 - sigma_leading;
-        let rules = self.rules(position[0].hypot(position[1]) / self.clearance);
+        let rules = self.rules(eccentricity);
         if whole_arc_core || law.core_border().is_none() {
             // Smooth, or (Bingham) a square-root edge: one map at most.
             let depth = usize::from(law.jumps_at_arc_ends());
