@@ -52,9 +52,13 @@ pub struct Rotordynamics {
 }
 
 /// Bound on the relative error e_J of the film Jacobian that the journal stop relies on,
-/// at the default quadrature (measured worst: 1.9e-3 on run-up states, at small currents;
-/// pinned in tests/dynamics.rs).
+/// at the default quadrature (measured worst 1.6e-3 on run-up states, at small currents;
+/// pinned in tests/dynamics.rs). Coarser quadratures have larger e_J.
 const FILM_JACOBIAN_ERROR: f64 = 3e-3;
+/// Largest relative step the journal Newton accepts as converged, whatever the integrator
+/// tolerances: past ~1e-5 the quadratic term of Newton's error outgrows e_J |d| (measured:
+/// at rtol 1e-4 the error was 3 rtol against the 0.1 rtol aimed at).
+const JOURNAL_STEP_CAP: f64 = 1e-5;
 
 /// The journal Newton stops when its step is below max(relative |w|, per_speed ω).
 #[derive(Debug, Clone, Copy)]
@@ -65,11 +69,12 @@ struct JournalTolerance {
 }
 
 impl JournalTolerance {
-    fn matching(rtol: f64, atol_m: f64) -> Self {
+    fn matching(rtol: f64, atol_m: f64, clearance: f64) -> Self {
         let k = 0.1 / FILM_JACOBIAN_ERROR;
         JournalTolerance {
-            relative: k * rtol,
-            per_speed: k * atol_m,
+            relative: (k * rtol).min(JOURNAL_STEP_CAP),
+            // c ω is the velocity scale.
+            per_speed: (k * atol_m).min(JOURNAL_STEP_CAP * clearance),
         }
     }
 }
@@ -95,17 +100,18 @@ impl Rotordynamics {
             support: model.damper.film_model,
             clearance: model.damper.clearance_m,
             film: Film::new(model, quadrature)?,
-            journal_tolerance: JournalTolerance::matching(1e-8, 1e-11),
+            // The integrator's default tolerances (StepControl).
+            journal_tolerance: JournalTolerance::matching(1e-8, 1e-11, model.damper.clearance_m),
         })
     }
 
     /// Solve the journal equations to a tenth of the integrator's tolerances (relative
     /// `rtol`, absolute `atol_m` on displacements, so `atol_m · ω` on velocities): the
     /// accepted w + d lies within e_J |d| of the root, e_J ≤ `FILM_JACOBIAN_ERROR` the
-    /// relative error of the film Jacobian. Measured, drop (10.5, 0.6) window: 10.7k →
-    /// 7.6k film forces against a fixed 1e-6 |w|, R the same to 1e-4 μm.
+    /// relative error of the film Jacobian, while the step is small (`JOURNAL_STEP_CAP`).
+    /// Against a fixed 1e-6 |w|: a quarter fewer film forces, R the same to 1e-4 μm.
     pub fn with_journal_tolerance(mut self, rtol: f64, atol_m: f64) -> Self {
-        self.journal_tolerance = JournalTolerance::matching(rtol, atol_m);
+        self.journal_tolerance = JournalTolerance::matching(rtol, atol_m, self.clearance);
         self
     }
 

@@ -53,12 +53,10 @@ pub struct FilmQuadrature {
 
 impl Default for FilmQuadrature {
     fn default() -> Self {
-        // Against 200 + 32 points on random journal states: ≤ 5e-9 out to 0.95 c, and
-        // ≤ 2e-9 on the states of the article's run-ups (tests/film_properties.rs). The
-        // earlier 40 + 4 without the eccentricity ladder left 3e-7 in the wide all-core
-        // strips at 1 A and 5e-3 at 0.85 c. 32 arc points would hold 2e-8 for less work,
-        // but their film Jacobian is 5e-3 off at small currents (against 2e-3), which the
-        // journal Newton then pays for in iterations (measured: 20 % more film forces).
+        // Against 200 + 32 points on random journal states: ≤ 5e-9 out to 0.95 c
+        // (tests/film_properties.rs). 32 arc points would hold 2e-8, but their film Jacobian
+        // is 5e-3 off at small currents (40: 2e-3), which the journal Newton pays for in
+        // iterations.
         FilmQuadrature {
             arc_points: 40,
             edge_points: 8,
@@ -140,10 +138,8 @@ const TABLE_DEGREE: usize = 7;
 /// r₁ and r₂ depend on A alone (for a given ε), so one table serves every angle, film
 /// thickness and current. Each 32nd of an octave of d = A − 2ε holds a Chebyshev series
 /// in the mantissa: the lookup is bit arithmetic and two Clenshaw sums, no root and no
-/// logarithm. (Measured: the exact cubic root and integrals were 58 % of a run-up at 1 A;
-/// whole octaves of degree 20 then were 39 % of a window at 1 A, the Clenshaw sums being
-/// one long dependent chain. Eighths at degree 10, sixteenths at 8 and 32nds at 7 all keep
-/// 1e-12, at 18.0, 17.4 and 17.0 ms per objective; the table is 0.5 MB, built once.)
+/// logarithm (the exact cubic root and integrals were 58 % of a run-up at 1 A). Short
+/// pieces keep the degree, hence each sum's dependent chain, short: degree 7 holds 1e-12.
 #[derive(Debug)]
 struct LoadTable {
     coefficients: Vec<[[f64; TABLE_DEGREE]; 2]>,
@@ -480,7 +476,8 @@ const RULE_LEVELS: usize = 17;
 
 /// Rules for `quadrature` at ladder `level`, built once per process.
 fn shared_rules(quadrature: FilmQuadrature, level: usize) -> Arc<Rules> {
-    const KEEP: usize = 256;
+    // Up to ~0.8 MB each at the top level: a bounded few.
+    const KEEP: usize = 64;
     type Key = (usize, usize, usize);
     static RULES: OnceLock<Mutex<HashMap<Key, Arc<Rules>>>> = OnceLock::new();
     let rules = RULES.get_or_init(Default::default);
@@ -688,6 +685,9 @@ impl Film {
         let mut whole_arc_core = false;
         let m = self.yield_exponent - 2.0;
         let eccentricity = position[0].hypot(position[1]) / self.clearance;
+        // With the core at the centre but not certain everywhere, and no single peak of A
+        // to split about, the half circle is summed unsplit with every angle tested.
+        let mut unsplit = false;
         if let Some(a_border) = law.core_border() {
             // The yielded part of the arc lies about the largest A: the centre θ = 0 unless
             // the journal sits off the velocity direction and the film is near its core
@@ -697,11 +697,20 @@ impl Film {
             if a_peak <= a_border {
                 let h_extreme = self.clearance * (1.0 - eccentricity.copysign(-m));
                 if a0 * h_extreme.powf(m) > a_border {
-                    peak = self.largest_load_parameter_angle(r_along, r_across);
-                    a_peak = a0 * peak.cos() * h_at(peak).powf(m);
+                    if m < 0.0 {
+                        // One peak on the arc for n_y < 2 (scanned: m from −1.9 to −0.5,
+                        // eccentricity to 0.99). For n_y > 2 ln A can dip at the centre
+                        // between two peaks.
+                        peak = self.largest_load_parameter_angle(r_along, r_across, eccentricity);
+                        a_peak = a0 * peak.cos() * h_at(peak).powf(m);
+                    } else {
+                        unsplit = true;
+                    }
                 }
             }
-            if a_peak <= a_border {
+            if unsplit {
+                // Summed unsplit below.
+            } else if a_peak <= a_border {
                 whole_arc_core = true;
             } else {
                 sigma_trailing = self.core_border_angle(
@@ -732,12 +741,13 @@ impl Film {
         let core_ratios = law
             .core_border()
             .map(|a_border| law.load_ratios(0.5 * a_border));
-        let strip_is_core = |sigma: f64| sigma.tan() * m.abs() * eccentricity < 1.0 - eccentricity;
+        let strip_is_core = |sigma: f64| {
+            sigma < FRAC_PI_2 && sigma.tan() * m.abs() * eccentricity < 1.0 - eccentricity
+        };
         let half_eta_l3 = 0.5 * self.viscosity * self.length.powi(3);
         let mut acc = Accumulator::default();
         // One angle, given as (sin θ, cos θ), with its weight and whether it is certain core;
-        // one division and one power per angle (the direct form had three divisions and a
-        // power: 3 % of an objective).
+        // one division and one power per angle.
         let mut add = |(s, c): (f64, f64), weight: f64, in_core: bool| {
             let n = [vhat[0] * c + that[0] * s, vhat[1] * c + that[1] * s];
             let h = self.clearance - position[0] * n[0] - position[1] * n[1];
@@ -760,7 +770,7 @@ impl Film {
         let theta_lo = -FRAC_PI_2 + sigma_trailing;
         let theta_hi = FRAC_PI_2 - sigma_leading;
         let rules = self.rules(eccentricity);
-        if whole_arc_core || law.core_border().is_none() {
+        if whole_arc_core || unsplit || law.core_border().is_none() {
             // Smooth, or (Bingham) a square-root edge: one map at most.
             let depth = usize::from(law.jumps_at_arc_ends());
             for &(trig, w) in &rules.half_circle[depth] {
@@ -808,10 +818,10 @@ impl Film {
         Ok(out)
     }
 
-    /// The angle of the largest load parameter A(θ) ∝ cos θ h(θ)^{n_y − 2} on the arc:
-    /// the root of d ln A/dθ = −tan θ + m h'/h, which falls from +∞ to −∞ across the arc
-    /// (Illinois regula falsi; the first root from the centre if there are several).
-    fn largest_load_parameter_angle(&self, r_along: f64, r_across: f64) -> f64 {
+    /// The angle of the largest load parameter A(θ) ∝ cos θ h(θ)^{n_y − 2} on the arc (one
+    /// peak, n_y < 2): the root of d ln A/dθ = −tan θ + m h'/h. As |m h'/h| ≤ |m| ε/(1 − ε),
+    /// the root lies within atan(|m| ε/(1 − ε)) of the centre (Illinois regula falsi there).
+    fn largest_load_parameter_angle(&self, r_along: f64, r_across: f64, eccentricity: f64) -> f64 {
         let m = self.yield_exponent - 2.0;
         let slope = |theta: f64| {
             let (s, c) = theta.sin_cos();
@@ -819,14 +829,19 @@ impl Film {
             let dh = r_along * s - r_across * c;
             -s / c + m * dh / h
         };
-        // Bracket from the centre towards the side the slope points to.
-        let s0 = slope(0.0);
-        let (mut a, mut b) = if s0 > 0.0 {
-            (0.0, FRAC_PI_2 * (1.0 - 1e-12))
+        let reach = (m.abs() * eccentricity / (1.0 - eccentricity)).atan();
+        let (mut a, mut b) = if slope(0.0) > 0.0 {
+            (0.0, reach)
         } else {
-            (-FRAC_PI_2 * (1.0 - 1e-12), 0.0)
+            (-reach, 0.0)
         };
         let (mut fa, mut fb) = (slope(a), slope(b));
+        if fa <= 0.0 {
+            return a;
+        }
+        if fb >= 0.0 {
+            return b;
+        }
         let mut side = 0;
         for _ in 0..100 {
             let t = (a * fb - b * fa) / (fb - fa);

@@ -117,13 +117,12 @@ impl JournalGuess {
     pub fn at(&self, t: f64) -> [f64; 2] {
         match (self.last, self.before) {
             (Some((ta, wa)), Some((tb, wb))) if t != ta => {
-                // At most a few steps ahead: a long step after a short one is no trend; and
-                // more than a step back is a new start (a shooting flow), not a retry.
-                let ratio = (t - ta) / (ta - tb);
-                if ratio < -1.0 {
+                // Before both known times is a new start (a shooting flow), not a retry; and
+                // at most a few steps ahead: a long step after a short one is no trend.
+                if t < ta.min(tb) {
                     return wa;
                 }
-                let ratio = ratio.min(4.0);
+                let ratio = ((t - ta) / (ta - tb)).min(4.0);
                 [
                     wa[0] + ratio * (wa[0] - wb[0]),
                     wa[1] + ratio * (wa[1] - wb[1]),

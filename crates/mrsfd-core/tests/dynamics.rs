@@ -58,8 +58,9 @@ proptest! {
         let res_z = bm * (w[1] - x[3]) + k * (x[5] - x[1]) + 2.0 * kd * x[5] + drive.speed * bm * (x[0] - x[4])
             - 2.0 * f[1] - m.rotor.disc_mass_kg * m.rotor.gravity_m_per_s2;
         // The residual as a velocity error, J⁻¹ G with J = b_M I − 2 ∂F/∂w. The stop aims at a
-        // tenth of the default integrator tolerances (rtol 1e-8, atol 1e-11 m) where the film
-        // Jacobian is as accurate as on run-up states; anywhere, it must stay below them.
+        // tenth of the default integrator tolerances (StepControl: rtol 1e-8, atol 1e-11 m)
+        // where the film Jacobian is as accurate as on run-up states; anywhere, it must stay
+        // below them.
         let j = ff.jacobian;
         let (j00, j01, j10, j11) = (bm - 2.0 * j[0][0], -2.0 * j[0][1], -2.0 * j[1][0], bm - 2.0 * j[1][1]);
         let det = j00 * j11 - j01 * j10;
@@ -97,11 +98,11 @@ proptest! {
     }
 }
 
-/// The journal Newton's stop assumes the film Jacobian it uses is accurate to e_J ≤ 2e-3
-/// on the states a run-up visits (`Rotordynamics::with_journal_tolerance`); this pins e_J
-/// against central differences of the discrete force at the default quadrature, over the
-/// currents a drop passes (worst measured 1.9e-3 at 0.02 A: the layer past the core
-/// border thins as the yield stress falls).
+/// The journal Newton's stop assumes the film Jacobian it uses is accurate to e_J ≤ 3e-3
+/// (`FILM_JACOBIAN_ERROR`) on the states a run-up visits; this pins e_J ≤ 2e-3 against
+/// central differences of the discrete force at the default quadrature, over the currents
+/// a drop passes (worst measured 1.6e-3 at 0.003 A: the layer past the core border thins as
+/// the yield stress falls).
 #[test]
 fn film_jacobian_is_accurate_on_run_up_states() {
     use mrsfd_core::{simulate, CurrentSchedule, SimulationOptions, SpeedSchedule};

@@ -92,8 +92,7 @@ proptest! {
     }
 
     /// ∂F/∂r from the quadrature (∂W/∂h per angle) matches central differences in the
-    /// journal position, at the default rules (they do not change below 0.1 c) and, beyond,
-    /// at a fine rule; symmetric.
+    /// journal position (on a fine rule, where the differences resolve it); symmetric.
     #[test]
     fn position_jacobian_matches_finite_differences((i, r, v) in journal_state()) {
         let mut m = Model::article();
@@ -280,7 +279,7 @@ fn default_quadrature_is_accurate_at_any_eccentricity() {
     );
     for (bin, err) in worst.iter().enumerate() {
         assert!(
-            *err < 3e-8,
+            *err < 1e-8,
             "eccentricity {:.2} c: {err:e}",
             0.05 * bin as f64
         );
@@ -290,20 +289,32 @@ fn default_quadrature_is_accurate_at_any_eccentricity() {
 /// Where the film is core, the quadrature skips the yield test; near the core threshold at
 /// high eccentricity the largest A is off the velocity direction, so "core at the centre"
 /// does not mean "core everywhere" (skipping on that test alone was 2.5e-2 off at 0.7 c,
-/// and not splitting the arc at the off-centre yielded part 2.6e-6). Against a direct
-/// Simpson sum of the axial load over 160 000 angles (no split, no skip: `Film::axial_load`
-/// at each angle; good to ~4e-9 here, 2e-7 at 40 000).
+/// and not splitting the arc at the off-centre yielded part 2.6e-6; for n_y > 2, taking
+/// the centre's dip for the peak 8e-3). Against a direct Simpson sum of the axial load over
+/// 640 000 angles (no split, no skip: `Film::axial_load` at each angle; the sum itself moves
+/// by 3e-8 between 320 000 and 640 000), for n_y below and above 2.
 #[test]
 fn force_near_the_core_threshold_matches_a_direct_sum() {
-    let model = Model::article();
-    let film = Film::new(&model, FilmQuadrature::default())
+    // n_y < 2 (the article's 1.1): one peak of A, split about it. n_y > 2: ln A can dip at
+    // the centre between two peaks, and such arcs are summed unsplit, every angle tested.
+    for (exponent, bound) in [(1.1, 2e-8), (2.5, 2e-8), (3.0, 2e-8)] {
+        let mut model = Model::article();
+        model.fluid.yield_stress_exponent = exponent;
+        let worst = worst_against_direct_sum(&model);
+        eprintln!("n_y = {exponent}: worst relative difference from the direct sum {worst:.1e}");
+        assert!(worst < bound, "n_y = {exponent}: {worst:e}");
+    }
+}
+
+fn worst_against_direct_sum(model: &Model) -> f64 {
+    let film = Film::new(model, FilmQuadrature::default())
         .unwrap()
         .unwrap();
     let (c, radius) = (model.damper.clearance_m, 0.5 * model.damper.gap_diameter_m);
     let direct = |current: f64, r: [f64; 2], v: [f64; 2]| {
         let speed = v[0].hypot(v[1]);
         let (vh, th) = ([v[0] / speed, v[1] / speed], [-v[1] / speed, v[0] / speed]);
-        let n_steps = 160_000;
+        let n_steps = 640_000;
         let dt = std::f64::consts::PI / n_steps as f64;
         let mut f = [0.0; 2];
         for k in 0..=n_steps {
@@ -329,9 +340,9 @@ fn force_near_the_core_threshold_matches_a_direct_sum() {
     let mut worst: f64 = 0.0;
     for (k, ecc) in [0.3, 0.5, 0.7, 0.85].iter().enumerate() {
         for j in 0..12 {
-            // Journal off to the side of the velocity (r_across ≠ 0), speeds spanning the
+            // The journal at angles to the velocity (0: along it), speeds spanning the
             // threshold between an all-core and a partly yielded film.
-            let angle = 0.4 + 0.5 * j as f64;
+            let angle = 0.5 * j as f64;
             let r = [ecc * c * angle.cos(), ecc * c * angle.sin()];
             let speed = 10f64.powf(-6.0 + 0.4 * j as f64 + 0.1 * k as f64);
             let v = [speed, 0.0];
@@ -342,6 +353,5 @@ fn force_near_the_core_threshold_matches_a_direct_sum() {
             worst = worst.max(err);
         }
     }
-    eprintln!("worst relative difference from the direct sum: {worst:.1e}");
-    assert!(worst < 2e-8, "{worst:e}");
+    worst
 }
