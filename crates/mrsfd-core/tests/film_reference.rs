@@ -40,10 +40,11 @@ fn relative_error(quadrature: FilmQuadrature) -> Vec<(String, f64)> {
     out
 }
 
+/// Measured worst 8.3e-12 (the reference itself is good to ~1e-12).
 #[test]
-fn default_quadrature_matches_brute_force_to_1e_8() {
+fn default_quadrature_matches_brute_force_to_1e_10() {
     for (label, err) in relative_error(FilmQuadrature::default()) {
-        assert!(err < 1e-8, "{label}: relative error {err:.3e}");
+        assert!(err < 1e-10, "{label}: relative error {err:.3e}");
     }
 }
 
@@ -63,6 +64,7 @@ fn refined_quadrature_matches_brute_force_to_1e_9() {
 #[ignore]
 fn print_errors_by_quadrature() {
     for (arc, edge) in [
+        (40, 8),
         (40, 4),
         (32, 4),
         (24, 4),
