@@ -50,6 +50,15 @@ def run_case(name, repeats, **kwargs):
     }
 
 
+def python_in_subprocess(code: str, threads: int) -> dict:
+    """Run `code` in a fresh interpreter with `threads` rayon threads; it prints one JSON line."""
+    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    return json.loads(out.stdout)
+
+
 def batch_in_subprocess(threads: int, points: int) -> dict:
     code = (
         "import json, time, numpy as np, mrsfd\n"
@@ -60,11 +69,7 @@ def batch_in_subprocess(threads: int, points: int) -> dict:
         "print(json.dumps({'wall_s': time.perf_counter() - t, 'ok': int((table.status == 0).sum()),"
         " 'steps': int(table.steps.sum())}))\n"
     )
-    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
-    out = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-    )
-    return json.loads(out.stdout)
+    return python_in_subprocess(code, threads)
 
 
 def search_in_subprocess(threads: int, phases: list[float]) -> dict:
@@ -78,11 +83,7 @@ def search_in_subprocess(threads: int, phases: list[float]) -> dict:
         " 'evaluations': sum(r.evaluations for r in sweep.results),"
         " 'R_um': [r.R_um for r in sweep.results]}))\n"
     )
-    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
-    out = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-    )
-    return json.loads(out.stdout)
+    return python_in_subprocess(code, threads)
 
 
 def points_of_one_phase(threads: int, repeats: int, points: int) -> dict:
@@ -97,11 +98,7 @@ def points_of_one_phase(threads: int, repeats: int, points: int) -> dict:
         "    best = min(best, time.perf_counter() - t)\n"
         "print(json.dumps({'wall_s': best, 'steps': int(table.steps.sum())}))\n"
     )
-    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
-    out = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-    )
-    return json.loads(out.stdout)
+    return python_in_subprocess(code, threads)
 
 
 def scipy_case(span: float, current: float) -> dict:
