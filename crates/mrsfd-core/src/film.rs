@@ -18,6 +18,7 @@
 
 use crate::error::{MrsfdError, Result};
 use crate::model::{FilmModel, Model, VACUUM_PERMEABILITY};
+use crate::roots::falling_zero;
 use gauss_quad::GaussLegendre;
 use std::collections::HashMap;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -820,7 +821,7 @@ impl Film {
 
     /// The angle of the largest load parameter A(θ) ∝ cos θ h(θ)^{n_y − 2} on the arc (one
     /// peak, n_y < 2): the root of d ln A/dθ = −tan θ + m h'/h. As |m h'/h| ≤ |m| ε/(1 − ε),
-    /// the root lies within atan(|m| ε/(1 − ε)) of the centre (Illinois regula falsi there).
+    /// the root lies within atan(|m| ε/(1 − ε)) of the centre.
     fn largest_load_parameter_angle(&self, r_along: f64, r_across: f64, eccentricity: f64) -> f64 {
         let m = self.yield_exponent - 2.0;
         let slope = |theta: f64| {
@@ -830,42 +831,19 @@ impl Film {
             -s / c + m * dh / h
         };
         let reach = (m.abs() * eccentricity / (1.0 - eccentricity)).atan();
-        let (mut a, mut b) = if slope(0.0) > 0.0 {
+        let (a, b) = if slope(0.0) > 0.0 {
             (0.0, reach)
         } else {
             (-reach, 0.0)
         };
-        let (mut fa, mut fb) = (slope(a), slope(b));
+        let (fa, fb) = (slope(a), slope(b));
         if fa <= 0.0 {
             return a;
         }
         if fb >= 0.0 {
             return b;
         }
-        let mut side = 0;
-        for _ in 0..100 {
-            let t = (a * fb - b * fa) / (fb - fa);
-            let ft = slope(t);
-            if ft == 0.0 || (b - a) <= 1e-12 {
-                return t;
-            }
-            if ft > 0.0 {
-                a = t;
-                fa = ft;
-                if side == 1 {
-                    fb *= 0.5;
-                }
-                side = 1;
-            } else {
-                b = t;
-                fb = ft;
-                if side == -1 {
-                    fa *= 0.5;
-                }
-                side = -1;
-            }
-        }
-        0.5 * (a + b)
+        falling_zero(a, b, fa, fb, slope)
     }
 
     /// Distance σ from an arc end to where A(θ) = a_border, by safeguarded Newton

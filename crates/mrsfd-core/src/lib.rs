@@ -10,6 +10,7 @@ pub mod model;
 pub mod objective;
 pub mod optimize;
 pub mod periodic;
+mod roots;
 pub mod schedule;
 pub mod simulate;
 
