@@ -14,6 +14,7 @@
 
 use crate::error::{MrsfdError, Result};
 use crate::film::{Film, FilmForce, FilmQuadrature};
+use crate::integrate::StepControl;
 use crate::model::{FilmModel, Model};
 use std::cell::Cell;
 
@@ -100,8 +101,10 @@ impl Rotordynamics {
             support: model.damper.film_model,
             clearance: model.damper.clearance_m,
             film: Film::new(model, quadrature)?,
-            // The integrator's default tolerances (StepControl).
-            journal_tolerance: JournalTolerance::matching(1e-8, 1e-11, model.damper.clearance_m),
+            journal_tolerance: {
+                let d = StepControl::default();
+                JournalTolerance::matching(d.rtol, d.atol_m, model.damper.clearance_m)
+            },
         })
     }
 

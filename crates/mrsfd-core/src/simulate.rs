@@ -244,6 +244,35 @@ fn setup(
     })
 }
 
+impl Setup {
+    /// The speed and current pieces in force at t.
+    fn pieces_at(&self, t: f64) -> (SpeedPiece, CurrentPiece) {
+        let (sp, cp) = (&self.speed_pieces, &self.current_pieces);
+        (
+            sp[piece_index(sp, |p| p.start, t)],
+            cp[piece_index(cp, |p| p.start, t)],
+        )
+    }
+
+    /// A segment of this run under the given pieces.
+    fn segment<'a>(
+        &'a self,
+        (speed, current): (SpeedPiece, CurrentPiece),
+        options: &SimulationOptions,
+        counters: &'a Counters,
+        journal_guess: &'a Cell<JournalGuess>,
+    ) -> Segment<'a> {
+        Segment {
+            dynamics: &self.dynamics,
+            speed,
+            current,
+            unbalance_phase: options.unbalance_phase_rad,
+            counters,
+            journal_guess,
+        }
+    }
+}
+
 /// The state the run starts from (settled orbit, rest, or given), at `setup.start`.
 fn start_state(
     setup: &Setup,
@@ -260,14 +289,6 @@ fn start_state(
         ..
     } = setup;
     let start = *start;
-    let segment = |speed: SpeedPiece, current: CurrentPiece| Segment {
-        dynamics,
-        speed,
-        current,
-        unbalance_phase: options.unbalance_phase_rad,
-        counters,
-        journal_guess: guess,
-    };
     Ok(match options.initial {
         Initial::Rest => dynamics.static_state(),
         Initial::State(x) => {
@@ -296,7 +317,7 @@ fn start_state(
                 ));
             }
             let (x, iterations) = settled_state(
-                &segment(sp, cp),
+                &setup.segment((sp, cp), options, counters, guess),
                 dynamics.static_state(),
                 start,
                 &options.control,
@@ -339,27 +360,10 @@ pub fn simulate(
     let guess = Cell::new(JournalGuess::default());
     let mut stats = RunStats::default();
     let x0 = start_state(&setup, options, &counters, &guess, &mut stats)?;
-    let Setup {
-        dynamics,
-        speed_pieces,
-        current_pieces,
-        breakpoints,
-        start,
-        window,
-    } = setup;
-    let speed_piece = |t: f64| speed_pieces[piece_index(&speed_pieces, |p| p.start, t)];
-    let current_piece = |t: f64| current_pieces[piece_index(&current_pieces, |p| p.start, t)];
-    let segment = |speed: SpeedPiece, current: CurrentPiece| Segment {
-        dynamics: &dynamics,
-        speed,
-        current,
-        unbalance_phase: options.unbalance_phase_rad,
-        counters: &counters,
-        journal_guess: &guess,
-    };
+    let (start, window) = (setup.start, setup.window);
 
     let mut times: Vec<f64> = vec![start, options.t_end_s, window.0, window.1];
-    times.extend(breakpoints.iter().copied());
+    times.extend(setup.breakpoints.iter().copied());
     times.retain(|&t| t >= start && t <= options.t_end_s);
     times.sort_by(f64::total_cmp);
     times.dedup();
@@ -375,8 +379,9 @@ pub fn simulate(
     let record = |h: &mut History, t: f64, x: [f64; 6]| {
         h.t.push(t);
         h.state.push(x);
-        h.speed.push(speed_piece(t).at(t).speed);
-        h.current.push(current_piece(t).at(t));
+        let (sp, cp) = setup.pieces_at(t);
+        h.speed.push(sp.at(t).speed);
+        h.current.push(cp.at(t));
     };
 
     run_peak.offer(radius(&x0), start);
@@ -396,7 +401,7 @@ pub fn simulate(
     for pair in times.windows(2) {
         let (a, b) = (pair[0], pair[1]);
         let mid = 0.5 * (a + b);
-        let seg = segment(speed_piece(mid), current_piece(mid));
+        let seg = setup.segment(setup.pieces_at(mid), options, &counters, &guess);
         let in_window = a >= window.0 && b <= window.1;
         let mut x_prev = x;
         let mut observe = |view: &StepView| -> Result<()> {
@@ -495,13 +500,7 @@ pub fn passage_time(
     let guess = Cell::new(JournalGuess::default());
     let mut stats = RunStats::default();
     let x0 = start_state(&setup, &o, &counters, &guess, &mut stats)?;
-    let pieces = |t: f64| {
-        (
-            setup.speed_pieces[piece_index(&setup.speed_pieces, |p| p.start, t)],
-            setup.current_pieces[piece_index(&setup.current_pieces, |p| p.start, t)],
-        )
-    };
-    let (sp, cp) = pieces(after_s + 0.5 * period);
+    let (sp, cp) = setup.pieces_at(after_s + 0.5 * period);
     if !sp.is_constant()
         || !cp.is_constant()
         || setup
@@ -515,14 +514,7 @@ pub fn passage_time(
             "a time from which speed and current stay constant for one revolution",
         ));
     }
-    let segment = Segment {
-        dynamics: &setup.dynamics,
-        speed: sp,
-        current: cp,
-        unbalance_phase: o.unbalance_phase_rad,
-        counters: &counters,
-        journal_guess: &guess,
-    };
+    let segment = setup.segment((sp, cp), &o, &counters, &guess);
     // g = (r − p)·v: half the rate of the squared distance; a closest pass is where it rises through 0.
     let gap = |x: &[f64; 6]| {
         (

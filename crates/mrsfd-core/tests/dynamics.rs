@@ -58,14 +58,15 @@ proptest! {
         let res_z = bm * (w[1] - x[3]) + k * (x[5] - x[1]) + 2.0 * kd * x[5] + drive.speed * bm * (x[0] - x[4])
             - 2.0 * f[1] - m.rotor.disc_mass_kg * m.rotor.gravity_m_per_s2;
         // The residual as a velocity error, J⁻¹ G with J = b_M I − 2 ∂F/∂w. The stop aims at a
-        // tenth of the default integrator tolerances (StepControl: rtol 1e-8, atol 1e-11 m)
+        // tenth of the default integrator tolerances (StepControl)
         // where the film Jacobian is as accurate as on run-up states; anywhere, it must stay
         // below them.
         let j = ff.jacobian;
         let (j00, j01, j10, j11) = (bm - 2.0 * j[0][0], -2.0 * j[0][1], -2.0 * j[1][0], bm - 2.0 * j[1][1]);
         let det = j00 * j11 - j01 * j10;
         let dw = [(j11 * res_y - j01 * res_z) / det, (j00 * res_z - j10 * res_y) / det];
-        let promised = (1e-8 * w[0].abs().max(w[1].abs())).max(1e-11 * drive.speed);
+        let tol = mrsfd_core::StepControl::default();
+        let promised = (tol.rtol * w[0].abs().max(w[1].abs())).max(tol.atol_m * drive.speed);
         prop_assert!(dw[0].hypot(dw[1]) <= promised, "velocity error {dw:?} m/s > {promised:e} (residual ({res_y}, {res_z}) N)");
         prop_assert!(counters.newton.get() < 60);
     }

@@ -272,16 +272,22 @@ fn rosenbrock_3d_converges() {
     assert_best_is_best(&r);
 }
 
-/// A mild valley (b = 1) converges within the default accuracy from the classic start.
-#[test]
-fn mild_rosenbrock_converges_with_default_accuracy() {
-    let f = func(2, |x| Ok(rosenbrock(1.0, x)));
-    let r = Executor::new(
+/// The evolution method with default options on Rosenbrock's valley of steepness b, from the
+/// classic start (−1.2, 1).
+fn evolution_on_rosenbrock(b: f64) -> OptimizationResult<EvolutionMethod> {
+    let f = func(2, move |x| Ok(rosenbrock(b, x)));
+    Executor::new(
         &f,
         EvolutionMethod::new(EvolutionOptions::new(vec![-1.2, 1.0])).unwrap(),
     )
     .run()
-    .unwrap();
+    .unwrap()
+}
+
+/// A mild valley (b = 1) converges within the default accuracy from the classic start.
+#[test]
+fn mild_rosenbrock_converges_with_default_accuracy() {
+    let r = evolution_on_rosenbrock(1.0);
     assert_eq!(r.termination, Termination::Converged);
     assert_near(&best(&r).x, &[1.0, 1.0], 0.025);
 }
@@ -292,13 +298,7 @@ fn mild_rosenbrock_converges_with_default_accuracy() {
 /// test), 0.3 and 0.5 away from (1, 1).
 #[test]
 fn narrow_valley_stops_short() {
-    let f = func(2, |x| Ok(rosenbrock(100.0, x)));
-    let r = Executor::new(
-        &f,
-        EvolutionMethod::new(EvolutionOptions::new(vec![-1.2, 1.0])).unwrap(),
-    )
-    .run()
-    .unwrap();
+    let r = evolution_on_rosenbrock(100.0);
     assert_eq!(r.termination, Termination::Converged);
     assert_near(&best(&r).x, &[0.68125, 0.45625], 1e-12);
     assert_eq!(r.iterations.len(), 82);

@@ -11,6 +11,7 @@ use mrsfd_core::objective::{
 use mrsfd_core::optimize::{
     Bounds, Evaluation as OptEvaluation, EvolutionMethod, EvolutionOptions, EvolutionStep,
     Executor, NelderMead, NelderMeadOptions, OptimizationResult, Solver, Status as OptStatus,
+    Termination,
 };
 use mrsfd_core::schedule::{CurrentSchedule, SpeedSchedule};
 use mrsfd_core::simulate::passage_time as core_passage_time;
@@ -653,6 +654,37 @@ fn point<'py>(py: Python<'py>, e: &OptEvaluation) -> PyResult<Bound<'py, PyList>
     PyList::new(py, [e.x[0], e.x[1], e.value])
 }
 
+fn points<'py>(py: Python<'py>, es: &[OptEvaluation]) -> PyResult<Bound<'py, PyList>> {
+    let out = PyList::empty(py);
+    for e in es {
+        out.append(point(py, e)?)?;
+    }
+    Ok(out)
+}
+
+/// What every optimizer's result reports, whatever its iteration records.
+struct Outcome {
+    best: Option<OptEvaluation>,
+    uncertainty: Option<Vec<f64>>,
+    evaluations: usize,
+    cache_hits: usize,
+    termination: Termination,
+    history: Vec<OptEvaluation>,
+}
+
+impl<S: Solver> From<OptimizationResult<S>> for Outcome {
+    fn from(r: OptimizationResult<S>) -> Self {
+        Outcome {
+            best: r.best,
+            uncertainty: r.uncertainty,
+            evaluations: r.evaluations,
+            cache_hits: r.cache_hits,
+            termination: r.termination,
+            history: r.history,
+        }
+    }
+}
+
 fn status_name(e: &OptEvaluation) -> String {
     match &e.status {
         OptStatus::Ok => "ok".into(),
@@ -706,7 +738,7 @@ fn optimize_one<'py>(
     let out = PyDict::new(py);
     let iterations = PyList::empty(py);
     let started = std::time::Instant::now();
-    let (best, uncertainty, evaluations, cache_hits, termination, history) = match method {
+    let outcome = match method {
         "evolution" => {
             let solver = EvolutionMethod::new(EvolutionOptions {
                 start: start.to_vec(),
@@ -718,11 +750,7 @@ fn optimize_one<'py>(
             for it in &r.iterations {
                 let d = PyDict::new(py);
                 d.set_item("centre", point(py, &it.centre)?)?;
-                let corners = PyList::empty(py);
-                for c in &it.corners {
-                    corners.append(point(py, c)?)?;
-                }
-                d.set_item("corners", corners)?;
+                d.set_item("corners", points(py, &it.corners)?)?;
                 d.set_item("edge_s", it.edges.clone())?;
                 d.set_item(
                     "step",
@@ -734,14 +762,7 @@ fn optimize_one<'py>(
                 )?;
                 iterations.append(d)?;
             }
-            (
-                r.best,
-                r.uncertainty,
-                r.evaluations,
-                r.cache_hits,
-                r.termination,
-                r.history,
-            )
+            Outcome::from(r)
         }
         "nelder-mead" => {
             let solver = NelderMead::new(NelderMeadOptions {
@@ -755,21 +776,10 @@ fn optimize_one<'py>(
             for it in &r.iterations {
                 let d = PyDict::new(py);
                 d.set_item("operation", format!("{:?}", it.operation).to_lowercase())?;
-                let simplex = PyList::empty(py);
-                for v in &it.simplex {
-                    simplex.append(point(py, v)?)?;
-                }
-                d.set_item("simplex", simplex)?;
+                d.set_item("simplex", points(py, &it.simplex)?)?;
                 iterations.append(d)?;
             }
-            (
-                r.best,
-                r.uncertainty,
-                r.evaluations,
-                r.cache_hits,
-                r.termination,
-                r.history,
-            )
+            Outcome::from(r)
         }
         other => {
             return Err(invalid(
@@ -778,6 +788,14 @@ fn optimize_one<'py>(
             ))
         }
     };
+    let Outcome {
+        best,
+        uncertainty,
+        evaluations,
+        cache_hits,
+        termination,
+        history,
+    } = outcome;
     let best = best.ok_or_else(|| raise(3, "no point could be evaluated".into()))?;
     out.set_item("T_s", best.x[0])?;
     out.set_item("dT_s", best.x[1])?;
@@ -790,7 +808,7 @@ fn optimize_one<'py>(
     out.set_item("iterations", iterations)?;
     let hist = PyList::empty(py);
     for e in &history {
-        let row = PyList::new(py, [e.x[0], e.x[1], e.value])?;
+        let row = point(py, e)?;
         row.append(status_name(e))?;
         hist.append(row)?;
     }
