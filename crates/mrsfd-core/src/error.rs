@@ -15,7 +15,9 @@ pub enum MrsfdError {
     /// The journal reached the damper ring (h ≤ 0 somewhere on the circumference).
     #[error(
         "journal touches the damper ring at t = {time_s:.6} s: journal at \
-         (y_D, z_D) = ({y_d_m:.6e}, {z_d_m:.6e}) m, |r_D| = {radius_m:.6e} m ≥ clearance {clearance_m:.6e} m"
+         (y_D, z_D) = ({y_d_m:.6e}, {z_d_m:.6e}) m, |r_D| = {radius_m:.6e} m, film thickness \
+         {:.3e} m of the clearance {clearance_m:.6e} m",
+        (clearance_m - radius_m).max(0.0)
     )]
     Contact {
         time_s: f64,
@@ -31,6 +33,29 @@ pub enum MrsfdError {
         time_s: f64,
         iterations: usize,
         residual: f64,
+    },
+
+    /// The run blew up: the state stopped being finite, or the integrator could not follow it.
+    #[error(
+        "the run diverged at t = {time_s:.6} s ({what}); last finite state at t = {last_time_s:.6} s: \
+         disc (y, z) = ({:.6e}, {:.6e}) m, journal (y_D, z_D) = ({:.6e}, {:.6e}) m; likely cause: {cause}",
+        last_state[0], last_state[1], last_state[4], last_state[5]
+    )]
+    Diverged {
+        time_s: f64,
+        /// What the integrator saw.
+        what: String,
+        last_time_s: f64,
+        /// (y, z, ẏ, ż, y_D, z_D) at `last_time_s`.
+        last_state: [f64; 6],
+        cause: String,
+    },
+
+    /// The caller raised the cancel flag (Ctrl-C, a sweep shutting down).
+    #[error("{}", cancelled_message(*time_s))]
+    Cancelled {
+        /// Where the run stopped; NaN if it had not started.
+        time_s: f64,
     },
 
     /// The time integrator failed.
@@ -51,6 +76,14 @@ impl MrsfdError {
             value: value.to_string(),
             allowed: allowed.to_string(),
         }
+    }
+}
+
+fn cancelled_message(time_s: f64) -> String {
+    if time_s.is_finite() {
+        format!("interrupted at t = {time_s:.6} s")
+    } else {
+        "interrupted before it started".to_string()
     }
 }
 

@@ -4,6 +4,7 @@
 //! solver restarts (order 1, fresh history) at every kink or jump instead of
 //! discovering it by step rejections.
 
+use crate::cancel::Cancel;
 use crate::dynamics::{Counters, Drive, Rotordynamics};
 use crate::error::{positive, MrsfdError, Result};
 use crate::schedule::{CurrentPiece, SpeedPiece};
@@ -99,6 +100,10 @@ impl SolverStats {
     }
 }
 
+/// A disc this many clearances off centre when a step fails has run away: the failure is
+/// reported as a divergence with its likely cause, not as a bare integrator message.
+const RUNAWAY_CLEARANCES: f64 = 100.0;
+
 /// A Jacobian of the reduced ODE and the (t, x) it belongs to.
 type JacobianAt = (f64, [f64; 6], [[f64; 6]; 6]);
 
@@ -167,6 +172,8 @@ pub struct Segment<'a> {
     pub counters: &'a Counters,
     /// Warm start of the next journal solve.
     pub journal_guess: &'a Cell<JournalGuess>,
+    /// Polled after every accepted step.
+    pub cancel: &'a Cancel,
 }
 
 impl Segment<'_> {
@@ -184,6 +191,11 @@ impl Segment<'_> {
     /// so the solver retries with a smaller step and reports only persistent ones.
     fn rhs(&self, x: &[f64], t: f64, out: &mut [f64], failure: &RefCell<Option<MrsfdError>>) {
         let xs: [f64; 6] = x.try_into().expect("state of length 6");
+        // A non-finite trial state comes from an earlier failure: keep that one's message.
+        if !xs.iter().all(|v| v.is_finite()) {
+            out.fill(f64::NAN);
+            return;
+        }
         let mut guess = self.journal_guess.get();
         match self
             .dynamics
@@ -211,6 +223,7 @@ impl Segment<'_> {
         observe: &mut dyn FnMut(&StepView) -> Result<()>,
     ) -> Result<[f64; 6]> {
         let (h0, stats) = (&mut carry.step_size, &mut carry.stats);
+        self.cancel.check(t0)?;
         let failure = RefCell::new(None);
         let omega_ref = self.speed.at(t0).speed.max(1.0);
         let length_scale = self.dynamics.length_scale();
@@ -225,6 +238,10 @@ impl Segment<'_> {
         let cache: RefCell<Option<JacobianAt>> = RefCell::new(None);
         let jvp = |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
             let xs: [f64; 6] = x.try_into().expect("state of length 6");
+            if !xs.iter().all(|v| v.is_finite()) {
+                y.fill(f64::NAN);
+                return;
+            }
             let mut cached = cache.borrow_mut();
             let fresh = !matches!(&*cached, Some((tc, xc, _)) if *tc == t && *xc == xs);
             if fresh {
@@ -264,11 +281,17 @@ impl Segment<'_> {
                 let mut solver = $solver.map_err(|e| solver_error(t0, e))?;
                 solver.set_stop_time(t1).map_err(|e| solver_error(t0, e))?;
                 let mut t_prev = t0;
+                let mut x_prev = x0;
                 let mut taken = 0usize;
                 loop {
                     match solver.step() {
                         Ok(reason) => {
                             let t = solver.state().t;
+                            let x = read_state(solver.state().y);
+                            if !x.iter().all(|v| v.is_finite()) {
+                                let what = "the state became non-finite".to_string();
+                                return Err(self.diverged(t, what, t_prev, x_prev));
+                            }
                             let state_at = |tq: f64| -> [f64; 6] {
                                 let mut out = [0.0; 6];
                                 match solver.interpolate(tq) {
@@ -299,7 +322,9 @@ impl Segment<'_> {
                                 state_at: &state_at,
                                 rate_at: &rate_at,
                             })?;
+                            self.cancel.check(t)?;
                             t_prev = t;
+                            x_prev = x;
                             taken += 1;
                             if matches!(reason, OdeSolverStopReason::TstopReached) {
                                 break;
@@ -312,10 +337,8 @@ impl Segment<'_> {
                             }
                         }
                         Err(e) => {
-                            return Err(failure
-                                .borrow_mut()
-                                .take()
-                                .unwrap_or_else(|| solver_error(t_prev, e)));
+                            let cause = failure.borrow_mut().take();
+                            return Err(self.step_failure(cause, e, t_prev, x_prev));
                         }
                     }
                 }
@@ -327,12 +350,7 @@ impl Segment<'_> {
                     nonlinear_failures: s.number_of_nonlinear_solver_fails as u64,
                 });
                 *h0 = solver.state().h.abs();
-                let y = solver.state().y;
-                let mut out = [0.0; 6];
-                for (i, o) in out.iter_mut().enumerate() {
-                    *o = y.get_index(i);
-                }
-                out
+                read_state(solver.state().y)
             }};
         }
 
@@ -342,14 +360,73 @@ impl Segment<'_> {
             Method::TrBdf2 => run!(problem.tr_bdf2::<Lu>()),
             Method::Tsit45 => run!(problem.tsit45()),
         };
-        if x1.iter().any(|v| !v.is_finite()) {
-            return Err(failure.borrow_mut().take().unwrap_or(MrsfdError::Solver {
-                time_s: t1,
-                reason: "the state became non-finite".into(),
-            }));
-        }
         Ok(x1)
     }
+
+    /// The error for a run that blew up after the last accepted (t_prev, x_prev).
+    fn diverged(&self, t: f64, what: String, t_prev: f64, x_prev: [f64; 6]) -> MrsfdError {
+        let c = self.dynamics.length_scale();
+        let eccentricity = x_prev[4].hypot(x_prev[5]) / c;
+        let disc = x_prev[0].hypot(x_prev[1]) / c;
+        let cause = if eccentricity > 0.9 {
+            format!(
+                "the journal was at {:.1} % of the clearance, where the film force grows as 1/h³ \
+                 (a load too large for this damper: check the unbalance and the clearance)",
+                100.0 * eccentricity
+            )
+        } else if disc > RUNAWAY_CLEARANCES {
+            format!(
+                "the disc had moved {disc:.3e} clearances off centre: the response grows without \
+                 bound (check the stiffness, damping and unbalance values)"
+            )
+        } else {
+            "a step the integrator could not resolve: try a smaller rtol".to_string()
+        };
+        MrsfdError::Diverged {
+            time_s: t,
+            what,
+            last_time_s: t_prev,
+            last_state: x_prev,
+            cause,
+        }
+    }
+
+    /// The error for a step that diffsol gave up on after the last accepted (t_prev, x_prev).
+    /// A right-hand side that saw the journal beyond the ring means the film closed along the
+    /// way: the contact is where the run last was, with its film thickness, not the trial state.
+    fn step_failure(
+        &self,
+        cause: Option<MrsfdError>,
+        e: impl std::fmt::Display,
+        t_prev: f64,
+        x_prev: [f64; 6],
+    ) -> MrsfdError {
+        match cause {
+            Some(MrsfdError::Contact { clearance_m, .. }) => MrsfdError::Contact {
+                time_s: t_prev,
+                y_d_m: x_prev[4],
+                z_d_m: x_prev[5],
+                radius_m: x_prev[4].hypot(x_prev[5]),
+                clearance_m,
+            },
+            Some(other) => other,
+            // A disc far beyond any physical reach: the integrator lost a runaway, say so.
+            None if x_prev[0].hypot(x_prev[1])
+                > RUNAWAY_CLEARANCES * self.dynamics.length_scale() =>
+            {
+                self.diverged(t_prev, e.to_string(), t_prev, x_prev)
+            }
+            None => solver_error(t_prev, e),
+        }
+    }
+}
+
+fn read_state(y: &impl Vector<T = f64>) -> [f64; 6] {
+    let mut out = [0.0; 6];
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = y.get_index(i);
+    }
+    out
 }
 
 fn solver_error(t: f64, e: impl std::fmt::Display) -> MrsfdError {

@@ -1,6 +1,7 @@
 //! mrsfd-core: a Jeffcott rotor on two magnetorheological squeeze film dampers
 //! passing its critical speed (see SPEC.md). Pure Rust, no Python.
 
+pub mod cancel;
 pub mod dynamics;
 pub mod error;
 pub mod film;
@@ -14,6 +15,7 @@ mod roots;
 pub mod schedule;
 pub mod simulate;
 
+pub use cancel::Cancel;
 pub use error::{MrsfdError, Result};
 pub use film::{Film, FilmForce, FilmQuadrature};
 pub use integrate::{Method, StepControl};

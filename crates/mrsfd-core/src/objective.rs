@@ -2,7 +2,7 @@
 //! (T, ΔT, ψ) points in parallel. Inside a batch a failure is a value: every
 //! point gets a status, and the points that succeeded are never lost.
 
-use crate::error::{MrsfdError, Result};
+use crate::error::{finite, non_negative, Result};
 use crate::model::Model;
 use crate::schedule::{CurrentSchedule, SpeedSchedule};
 use crate::simulate::{settled_start, simulate, Initial, Simulation, SimulationOptions};
@@ -74,7 +74,9 @@ impl From<&Simulation> for Evaluation {
     }
 }
 
-/// Evaluate R at every point, in parallel (rayon), in input order.
+/// Evaluate R at every point, in parallel (rayon), in input order. Raising `options.cancel`
+/// stops the runs in progress and those not started: they are `Err(Cancelled)`, the finished
+/// ones are kept.
 ///
 /// R needs only the objective window, so unless `run_to_end` each run stops at the
 /// window's end (the article's window is [t₀, t₀ + t_a]: 1 s of the 2.8 s run).
@@ -108,11 +110,15 @@ pub fn evaluate_batch(
         .collect();
     points
         .par_iter()
-        .map(|p| match &objectives[&p.unbalance_phase_rad.to_bits()] {
-            Ok(objective) => objective
-                .run(p.start_s, p.duration_s)
-                .map(|s| Evaluation::from(&s)),
-            Err(e) => Err(e.clone()),
+        .map(|p| {
+            // Once cancelled, the points not yet started are cancelled too, at no cost.
+            options.cancel.check(f64::NAN)?;
+            match &objectives[&p.unbalance_phase_rad.to_bits()] {
+                Ok(objective) => objective
+                    .run(p.start_s, p.duration_s)
+                    .map(|s| Evaluation::from(&s)),
+                Err(e) => Err(e.clone()),
+            }
         })
         .collect()
 }
@@ -180,13 +186,8 @@ impl<'a> RunUpObjective<'a> {
 
     /// The run at (T, ΔT).
     pub fn run(&self, start_s: f64, duration_s: f64) -> Result<Simulation> {
-        if !(duration_s >= 0.0 && duration_s.is_finite() && start_s.is_finite()) {
-            return Err(MrsfdError::invalid(
-                "points.duration_s",
-                duration_s,
-                "a finite number ≥ 0",
-            ));
-        }
+        finite("points.start_s", start_s)?;
+        non_negative("points.duration_s", duration_s)?;
         let initial = match self.settled {
             Some((t0, x)) if start_s > t0 => Initial::State(x),
             _ => self.options.initial,

@@ -118,7 +118,19 @@ fn shoot(
             for i in 0..6 {
                 xn[i] += lambda * step[i];
             }
-            let fxn = flow(xn, t_a, t_start)?;
+            // A full step can leave the clearance (or the journal solve's reach) even when the
+            // orbit does not: that trial failed, not the orbit; a shorter step is tried.
+            let fxn = match flow(xn, t_a, t_start) {
+                Ok(fxn) => fxn,
+                Err(MrsfdError::Cancelled { time_s }) => {
+                    return Err(MrsfdError::Cancelled { time_s })
+                }
+                Err(_) if lambda >= 1.0 / 64.0 => {
+                    lambda *= 0.5;
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
             let rn = residual(&fxn, &xn);
             if norm(&rn) < norm(&r) || lambda < 1.0 / 64.0 {
                 x = xn;

@@ -2,6 +2,7 @@
 //! and the objective R = max √(y² + z²) over the window, located on the dense
 //! output between steps (SPEC §6).
 
+use crate::cancel::Cancel;
 use crate::dynamics::{Counters, Rotordynamics};
 use crate::error::{finite, MrsfdError, Result};
 use crate::film::FilmQuadrature;
@@ -54,7 +55,21 @@ pub struct SimulationOptions {
     pub quadrature: FilmQuadrature,
     pub shooting: Shooting,
     pub record: bool,
+    /// Raised by the caller to stop the run at its next step (not part of what it computes).
+    pub cancel: Cancel,
 }
+
+/// The unbalance phase ψ in radians from degrees, reduced modulo 360° first (exactly: fmod
+/// is exact), so that ψ and ψ + k·360° are the same run whatever the size of k.
+pub fn unbalance_phase_rad(field: &str, degrees: f64) -> Result<f64> {
+    finite(field, degrees)?;
+    Ok(degrees.rem_euclid(360.0).to_radians())
+}
+
+/// How far before the first change of speed a schedule breakpoint may start the run, s. A
+/// longer lead-in (a current drop "a billion seconds ago") is almost surely a typo or a unit
+/// slip, and would cost minutes of integration; an explicit `start_time_s` says what is meant.
+pub const MAX_LEAD_IN_S: f64 = 100.0;
 
 impl Default for SimulationOptions {
     fn default() -> Self {
@@ -68,6 +83,7 @@ impl Default for SimulationOptions {
             quadrature: FilmQuadrature::default(),
             shooting: Shooting::default(),
             record: true,
+            cancel: Cancel::default(),
         }
     }
 }
@@ -208,6 +224,7 @@ fn setup(
             if let Some((a, _)) = options.window_s {
                 t = t.min(a);
             }
+            check_lead_in(t, &speed_pieces, current)?;
             t
         }
     };
@@ -244,6 +261,52 @@ fn setup(
     })
 }
 
+/// The run starts at the first breakpoint; refuse one far ahead of the first change of speed.
+fn check_lead_in(start: f64, speed_pieces: &[SpeedPiece], current: &CurrentSchedule) -> Result<()> {
+    let Some(first_speed_change) = speed_pieces.iter().map(|p| p.start).find(|t| t.is_finite())
+    else {
+        return Ok(());
+    };
+    if start >= first_speed_change - MAX_LEAD_IN_S {
+        return Ok(());
+    }
+    let field = match current {
+        CurrentSchedule::Table { .. } => "current.time_s[0]",
+        _ => "current.start_s",
+    };
+    Err(MrsfdError::invalid(
+        field,
+        start,
+        &format!(
+            "at most {MAX_LEAD_IN_S} s before the speed starts to change (at {first_speed_change} s), \
+             since the run starts at the first breakpoint; to start later on the settled orbit \
+             under the current in force then, set the run's start_time_s"
+        ),
+    ))
+}
+
+/// Times closer than the integrator can resolve are one time: diffsol treats a stop within
+/// 100 ε (|t| + |h|) of the current time as reached, so a segment that short cannot be
+/// integrated. Merging within 1000 ε |t| keeps a 10× margin; the first time of a cluster is
+/// kept, and `end` stays the last time.
+fn merge_close_times(times: &mut Vec<f64>, end: f64) {
+    times.sort_by(f64::total_cmp);
+    let resolution = |t: f64| 1e3 * f64::EPSILON * t.abs();
+    let mut merged: Vec<f64> = Vec::with_capacity(times.len());
+    for &t in times.iter() {
+        match merged.last() {
+            Some(&last) if t - last <= resolution(t) => {}
+            _ => merged.push(t),
+        }
+    }
+    if let Some(last) = merged.last_mut() {
+        if end - *last <= resolution(end) {
+            *last = end;
+        }
+    }
+    *times = merged;
+}
+
 impl Setup {
     /// The speed and current pieces in force at t.
     fn pieces_at(&self, t: f64) -> (SpeedPiece, CurrentPiece) {
@@ -258,7 +321,7 @@ impl Setup {
     fn segment<'a>(
         &'a self,
         (speed, current): (SpeedPiece, CurrentPiece),
-        options: &SimulationOptions,
+        options: &'a SimulationOptions,
         counters: &'a Counters,
         journal_guess: &'a Cell<JournalGuess>,
     ) -> Segment<'a> {
@@ -266,9 +329,13 @@ impl Setup {
             dynamics: &self.dynamics,
             speed,
             current,
-            unbalance_phase: options.unbalance_phase_rad,
+            // Reduced once here: ϑ + ψ must not lose digits to a huge ψ.
+            unbalance_phase: options
+                .unbalance_phase_rad
+                .rem_euclid(std::f64::consts::TAU),
             counters,
             journal_guess,
+            cancel: &options.cancel,
         }
     }
 }
@@ -365,8 +432,7 @@ pub fn simulate(
     let mut times: Vec<f64> = vec![start, options.t_end_s, window.0, window.1];
     times.extend(setup.breakpoints.iter().copied());
     times.retain(|&t| t >= start && t <= options.t_end_s);
-    times.sort_by(f64::total_cmp);
-    times.dedup();
+    merge_close_times(&mut times, options.t_end_s);
 
     let clearance = model.damper.clearance_m;
     let mut history = History::default();
@@ -402,7 +468,8 @@ pub fn simulate(
         let (a, b) = (pair[0], pair[1]);
         let mid = 0.5 * (a + b);
         let seg = setup.segment(setup.pieces_at(mid), options, &counters, &guess);
-        let in_window = a >= window.0 && b <= window.1;
+        // By the midpoint: a window end merged with a breakpoint may sit a few ulps off.
+        let in_window = mid >= window.0 && mid <= window.1;
         let mut x_prev = x;
         let mut observe = |view: &StepView| -> Result<()> {
             let xb = (view.state_at)(view.t);
@@ -425,18 +492,33 @@ pub fn simulate(
             let jr = |x: &[f64; 6], dx: &[f64; 6]| x[4] * dx[4] + x[5] * dx[5];
             let (ja, jb) = (jr(&x_prev, &da), jr(&xb, &db));
             journal_peak.offer(journal_radius(&xb), view.t);
+            let mut farthest = (journal_radius(&xb), view.t);
             if ja > 0.0 && jb < 0.0 {
                 let tm = falling_zero(view.t_prev, view.t, ja, jb, |t| {
                     jr(&(view.state_at)(t), &(view.rate_at)(t))
                 });
-                journal_peak.offer(journal_radius(&(view.state_at)(tm)), tm);
+                let r = journal_radius(&(view.state_at)(tm));
+                journal_peak.offer(r, tm);
+                if r > farthest.0 {
+                    farthest = (r, tm);
+                }
             }
-            if journal_radius(&xb) >= clearance {
+            // Contact is an event: the first time the film thickness c − |r_D| reaches 0.
+            if farthest.0 >= clearance {
+                let gap = |t: f64| clearance - journal_radius(&(view.state_at)(t));
+                let tc = falling_zero(
+                    view.t_prev,
+                    farthest.1,
+                    gap(view.t_prev),
+                    gap(farthest.1),
+                    gap,
+                );
+                let xc = (view.state_at)(tc);
                 return Err(MrsfdError::Contact {
-                    time_s: view.t,
-                    y_d_m: xb[4],
-                    z_d_m: xb[5],
-                    radius_m: journal_radius(&xb),
+                    time_s: tc,
+                    y_d_m: xc[4],
+                    z_d_m: xc[5],
+                    radius_m: journal_radius(&xc),
                     clearance_m: clearance,
                 });
             }

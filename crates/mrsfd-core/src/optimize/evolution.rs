@@ -16,7 +16,7 @@
 //! floating point, so a moved cube re-visits the old centre and corners bit-for-bit and the
 //! executor's cache finds them.
 
-use super::{check_dimension, check_start_edges, Evaluation, Evaluator, Solver, Step, Termination};
+use super::{check_start, check_start_edges, Evaluation, Evaluator, Solver, Step, Termination};
 use crate::error::{positive, MrsfdError, Result};
 
 /// Options of the evolution method (SPEC §6).
@@ -152,7 +152,7 @@ impl Solver for EvolutionMethod {
     type Record = EvolutionIteration;
 
     fn init(&mut self, evaluator: &mut Evaluator<'_>) -> Step<()> {
-        check_dimension(evaluator, &self.options.start)?;
+        check_start(evaluator, &self.options.start)?;
         Ok(())
     }
 

@@ -4,11 +4,10 @@
 //! compared in the batch's own order, so records are bit-identical for any thread count.
 
 use super::{Bounds, Evaluation, Interrupt, Objective, Solver, Status, Step, Termination};
+use crate::cancel::Cancel;
 use crate::error::{MrsfdError, Result};
 use rayon::prelude::*;
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 
 /// Cache key: the coordinates' bit patterns (−0 folded onto +0). Exact on purpose: the solvers
 /// generate repeated points bit-identically (the evolution method on an integer lattice), and an
@@ -23,7 +22,7 @@ fn key(x: &[f64]) -> Key {
 pub struct Evaluator<'a> {
     objective: &'a dyn Objective,
     bounds: Option<&'a Bounds>,
-    cancel: Option<&'a AtomicBool>,
+    cancel: &'a Cancel,
     max_evaluations: Option<usize>,
     cache: HashMap<Key, usize>,
     history: Vec<Evaluation>,
@@ -52,7 +51,7 @@ impl<'a> Evaluator<'a> {
     }
 
     fn cancelled(&self) -> bool {
-        self.cancel.is_some_and(|c| c.load(Ordering::SeqCst))
+        self.cancel.is_cancelled()
     }
 
     /// Values at `points`, in their order. New points are evaluated in parallel; a point seen
@@ -114,10 +113,15 @@ impl<'a> Evaluator<'a> {
         let values: Vec<Option<Evaluation>> = todo
             .par_iter()
             .map(|&i| {
-                if cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {
+                if cancel.is_cancelled() {
                     return None;
                 }
-                Some(evaluate_one(objective, &points[i]))
+                // A run stopped by the flag is not a failed point: it was never finished.
+                let e = evaluate_one(objective, &points[i]);
+                match e.status {
+                    Status::Failed(MrsfdError::Cancelled { .. }) => None,
+                    _ => Some(e),
+                }
             })
             .collect();
 
@@ -221,7 +225,7 @@ pub struct Executor<'a, S: Solver> {
     bounds: Option<Bounds>,
     max_evaluations: Option<usize>,
     max_iterations: Option<usize>,
-    cancel: Option<Arc<AtomicBool>>,
+    cancel: Cancel,
     observer: Option<Observer<'a, S::Record>>,
 }
 
@@ -234,7 +238,7 @@ impl<'a, S: Solver> Executor<'a, S> {
             bounds: None,
             max_evaluations: None,
             max_iterations: None,
-            cancel: None,
+            cancel: Cancel::default(),
             observer: None,
         }
     }
@@ -255,9 +259,10 @@ impl<'a, S: Solver> Executor<'a, S> {
         self
     }
 
-    /// A flag that stops the run (set it from a Ctrl-C handler or the observer).
-    pub fn cancel(mut self, flag: Arc<AtomicBool>) -> Self {
-        self.cancel = Some(flag);
+    /// A flag that stops the run (set it from a Ctrl-C handler or the observer). Give the
+    /// objective's runs the same flag and an evaluation in progress stops too.
+    pub fn cancel(mut self, flag: impl Into<Cancel>) -> Self {
+        self.cancel = flag.into();
         self
     }
 
@@ -295,7 +300,7 @@ impl<'a, S: Solver> Executor<'a, S> {
         let mut evaluator = Evaluator {
             objective,
             bounds: bounds.as_ref(),
-            cancel: cancel.as_deref(),
+            cancel: &cancel,
             max_evaluations,
             cache: HashMap::new(),
             history: Vec::new(),

@@ -219,7 +219,25 @@ pub(crate) fn check_start_edges(start: &[f64], edges: &[f64]) -> Result<()> {
 }
 
 /// Checks that the objective has as many variables as the solver's start point.
-pub(crate) fn check_dimension(evaluator: &Evaluator<'_>, start: &[f64]) -> Result<()> {
+/// The start has one coordinate per variable and lies inside the bounds (a start outside
+/// would make every first point out of bounds: nothing evaluated, nothing learned).
+pub(crate) fn check_start(evaluator: &Evaluator<'_>, start: &[f64]) -> Result<()> {
+    if let Some(b) = evaluator.bounds() {
+        if start.len() == b.lower.len() && !b.contains(start) {
+            let point: Vec<String> = start.iter().map(|v| format!("{v}")).collect();
+            let ranges: Vec<String> = b
+                .lower
+                .iter()
+                .zip(&b.upper)
+                .map(|(lo, hi)| format!("[{lo}, {hi}]"))
+                .collect();
+            return Err(MrsfdError::invalid(
+                "optimize.start",
+                format!("({})", point.join(", ")),
+                &format!("inside the design box {}", ranges.join(" × ")),
+            ));
+        }
+    }
     if evaluator.dimension() != start.len() {
         return Err(MrsfdError::invalid(
             "optimize.start",

@@ -6,7 +6,7 @@
 //! along each axis i. It stops when every vertex is within `accuracy` of the best one in every
 //! coordinate and (if set) their values are within `value_tolerance` (SciPy's `xatol`, `fatol`).
 
-use super::{check_dimension, check_start_edges, Evaluation, Evaluator, Solver, Step, Termination};
+use super::{check_start, check_start_edges, Evaluation, Evaluator, Solver, Step, Termination};
 use crate::error::{positive, MrsfdError, Result};
 
 const REFLECTION: f64 = 1.0;
@@ -124,7 +124,7 @@ impl Solver for NelderMead {
     type Record = NelderMeadIteration;
 
     fn init(&mut self, evaluator: &mut Evaluator<'_>) -> Step<()> {
-        check_dimension(evaluator, &self.options.start)?;
+        check_start(evaluator, &self.options.start)?;
         let start = &self.options.start;
         let mut points = vec![start.clone()];
         for (i, &e) in self.options.edges.iter().enumerate() {
