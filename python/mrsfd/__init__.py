@@ -19,81 +19,124 @@ Units are SI everywhere and written in the names (``disc_mass_kg``, ``t_s``, ``r
 
 from __future__ import annotations
 
-from mrsfd.batch import evaluate_batch
-from mrsfd.config import Config, load_config, loads_config
-from mrsfd.errors import (
-    ConfigError,
-    ContactError,
-    InvalidInputError,
-    MrsfdError,
-    SolverError,
-)
-from mrsfd.linear import CriticalSpeeds, critical_speeds
-from mrsfd.model import Damper, FilmForce, FilmModel, Model, MrFluid, Rotor, film_force
-from mrsfd.optimization import OptimizationResult, optimize
-from mrsfd.phase import PhaseIndependentResult, PhaseSweep, optimize_phases, phase_independent
-from mrsfd.results import SimulationResult
-from mrsfd.schedules import (
-    ConstantCurrent,
-    ConstantSpeed,
-    CosineRamp,
-    CurrentSchedule,
-    LinearCurrentRamp,
-    SpeedSchedule,
-    TabulatedCurrent,
-    TabulatedSpeed,
-)
-from mrsfd.simulation import Initial, Method, SimulationOptions, simulate
+import importlib
 
-__all__ = [
-    "Config",
-    "ConfigError",
-    "ConstantCurrent",
-    "ConstantSpeed",
-    "ContactError",
-    "CosineRamp",
-    "CriticalSpeeds",
-    "CurrentSchedule",
-    "Damper",
-    "FilmForce",
-    "FilmModel",
-    "Initial",
-    "InvalidInputError",
-    "LinearCurrentRamp",
-    "Method",
-    "OptimizationResult",
-    "PhaseIndependentResult",
-    "PhaseSweep",
-    "evaluate_batch",
-    "Model",
-    "MrFluid",
-    "MrsfdError",
-    "Rotor",
-    "SimulationOptions",
-    "SimulationResult",
-    "SolverError",
-    "SpeedSchedule",
-    "TabulatedCurrent",
-    "TabulatedSpeed",
-    "__version__",
-    "critical_speeds",
-    "film_force",
-    "load_config",
-    "loads_config",
-    "optimize",
-    "optimize_phases",
-    "phase_independent",
-    "simulate",
-]
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (start-up time)
+
+# The public names and the module that defines each. They load on first use (PEP 562), so that
+# `import mrsfd.cli` takes about a millisecond here and the command line owns Ctrl-C from its
+# first line: an eager import of NumPy, pandas and the core here could only die with a
+# traceback. __version__ is looked up on first use too.
+_EXPORTS = {
+    "evaluate_batch": "mrsfd.batch",
+    "Config": "mrsfd.config",
+    "load_config": "mrsfd.config",
+    "loads_config": "mrsfd.config",
+    "ConfigError": "mrsfd.errors",
+    "ContactError": "mrsfd.errors",
+    "InternalError": "mrsfd.errors",
+    "Interrupted": "mrsfd.errors",
+    "InvalidInputError": "mrsfd.errors",
+    "InvalidTypeError": "mrsfd.errors",
+    "MrsfdError": "mrsfd.errors",
+    "MrsfdWarning": "mrsfd.errors",
+    "SolverError": "mrsfd.errors",
+    "CriticalSpeeds": "mrsfd.linear",
+    "critical_speeds": "mrsfd.linear",
+    "Damper": "mrsfd.model",
+    "FilmForce": "mrsfd.model",
+    "FilmModel": "mrsfd.model",
+    "Model": "mrsfd.model",
+    "MrFluid": "mrsfd.model",
+    "Rotor": "mrsfd.model",
+    "film_force": "mrsfd.model",
+    "OptimizationResult": "mrsfd.optimization",
+    "optimize": "mrsfd.optimization",
+    "PhaseIndependentResult": "mrsfd.phase",
+    "PhaseSweep": "mrsfd.phase",
+    "optimize_phases": "mrsfd.phase",
+    "phase_independent": "mrsfd.phase",
+    "SimulationResult": "mrsfd.results",
+    "ConstantCurrent": "mrsfd.schedules",
+    "ConstantSpeed": "mrsfd.schedules",
+    "CosineRamp": "mrsfd.schedules",
+    "CurrentSchedule": "mrsfd.schedules",
+    "LinearCurrentRamp": "mrsfd.schedules",
+    "SpeedSchedule": "mrsfd.schedules",
+    "TabulatedCurrent": "mrsfd.schedules",
+    "TabulatedSpeed": "mrsfd.schedules",
+    "Initial": "mrsfd.simulation",
+    "Method": "mrsfd.simulation",
+    "SimulationOptions": "mrsfd.simulation",
+    "simulate": "mrsfd.simulation",
+}
+
+__all__ = sorted([*_EXPORTS, "__version__"])
+
+if TYPE_CHECKING:  # the names for type checkers and IDEs (`X as X`: re-exported)
+    from mrsfd.batch import evaluate_batch as evaluate_batch
+    from mrsfd.config import Config as Config
+    from mrsfd.config import load_config as load_config
+    from mrsfd.config import loads_config as loads_config
+    from mrsfd.errors import ConfigError as ConfigError
+    from mrsfd.errors import ContactError as ContactError
+    from mrsfd.errors import InternalError as InternalError
+    from mrsfd.errors import Interrupted as Interrupted
+    from mrsfd.errors import InvalidInputError as InvalidInputError
+    from mrsfd.errors import InvalidTypeError as InvalidTypeError
+    from mrsfd.errors import MrsfdError as MrsfdError
+    from mrsfd.errors import MrsfdWarning as MrsfdWarning
+    from mrsfd.errors import SolverError as SolverError
+    from mrsfd.linear import CriticalSpeeds as CriticalSpeeds
+    from mrsfd.linear import critical_speeds as critical_speeds
+    from mrsfd.model import Damper as Damper
+    from mrsfd.model import FilmForce as FilmForce
+    from mrsfd.model import FilmModel as FilmModel
+    from mrsfd.model import Model as Model
+    from mrsfd.model import MrFluid as MrFluid
+    from mrsfd.model import Rotor as Rotor
+    from mrsfd.model import film_force as film_force
+    from mrsfd.optimization import OptimizationResult as OptimizationResult
+    from mrsfd.optimization import optimize as optimize
+    from mrsfd.phase import PhaseIndependentResult as PhaseIndependentResult
+    from mrsfd.phase import PhaseSweep as PhaseSweep
+    from mrsfd.phase import optimize_phases as optimize_phases
+    from mrsfd.phase import phase_independent as phase_independent
+    from mrsfd.results import SimulationResult as SimulationResult
+    from mrsfd.schedules import ConstantCurrent as ConstantCurrent
+    from mrsfd.schedules import ConstantSpeed as ConstantSpeed
+    from mrsfd.schedules import CosineRamp as CosineRamp
+    from mrsfd.schedules import CurrentSchedule as CurrentSchedule
+    from mrsfd.schedules import LinearCurrentRamp as LinearCurrentRamp
+    from mrsfd.schedules import SpeedSchedule as SpeedSchedule
+    from mrsfd.schedules import TabulatedCurrent as TabulatedCurrent
+    from mrsfd.schedules import TabulatedSpeed as TabulatedSpeed
+    from mrsfd.simulation import Initial as Initial
+    from mrsfd.simulation import Method as Method
+    from mrsfd.simulation import SimulationOptions as SimulationOptions
+    from mrsfd.simulation import simulate as simulate
+
+
+def __getattr__(name: str) -> object:
+    if name == "__version__":
+        globals()[name] = _version()
+        return globals()[name]
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'mrsfd' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
 
 
 def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
+    from importlib.metadata import PackageNotFoundError, version  # 12 ms: only when asked
 
     try:
         return version("mrsfd")
     except PackageNotFoundError:  # pragma: no cover - running from a source tree
         return "0+unknown"
-
-
-__version__ = _version()

@@ -1,7 +1,10 @@
 """Many evaluations of the objective R(T, ΔT, ψ) at once (SPEC §6), in parallel in the core.
 
 Inside a batch a failure is a value: every point gets a ``status`` (0 ok, 1 invalid input,
-2 journal contact, 3 solver failure) and a ``message``; the points that succeeded are kept.
+2 journal contact, 3 solver failure, 4 cancelled) and a ``message``; the points that succeeded
+are kept. Ctrl-C stops the batch within one integration step and raises
+:class:`mrsfd.Interrupted`, whose ``partial`` is the table with the finished points (and the
+others marked ``cancelled``).
 The result is a plain pandas DataFrame, ready for Parquet or a Dask sweep::
 
     >>> import mrsfd
@@ -18,11 +21,12 @@ import numpy as np
 import pandas as pd
 
 from mrsfd import _core
+from mrsfd.errors import Interrupted, _as_float, _invalid, _of_type
 from mrsfd.model import Model
 from mrsfd.schedules import CosineRamp, SpeedSchedule
 from mrsfd.simulation import SimulationOptions
 
-STATUS = {0: "ok", 1: "invalid input", 2: "contact", 3: "solver failure"}
+STATUS = {0: "ok", 1: "invalid input", 2: "contact", 3: "solver failure", 4: "cancelled"}
 
 
 def evaluate_batch(
@@ -36,6 +40,7 @@ def evaluate_batch(
     to_a: float = 0.0,
     options: SimulationOptions | None = None,
     run_to_end: bool = False,
+    cancel: _core.CancelToken | None = None,
 ) -> pd.DataFrame:
     """R for each point (T = ``start_s``, ΔT = ``duration_s``, ψ) of a linear current ramp
     from ``from_a`` to ``to_a`` (default the article's drop 1 A → 0 A; ``from_a=0, to_a=1``
@@ -44,23 +49,69 @@ def evaluate_batch(
     The core evaluates the points in parallel with the GIL released; points with the same ψ
     share one settled-orbit solve. Unless ``run_to_end``, each run stops at the end of the
     objective window, which is all R needs (``R_run_um`` is then the maximum up to there).
+    ``cancel`` (a ``mrsfd._core.CancelToken``) lets another thread stop the batch.
     """
-    model = Model() if model is None else model
-    speed = CosineRamp.article_run_up() if speed is None else speed
-    options = SimulationOptions(record=False) if options is None else options
-    t = np.ascontiguousarray(start_s, dtype=float).ravel()
-    dt = np.ascontiguousarray(duration_s, dtype=float).ravel()
-    psi = np.ascontiguousarray(np.broadcast_to(unbalance_phase_deg, t.shape), dtype=float)
-    raw = _core.evaluate_batch(
-        model.to_dict(),
-        speed.to_dict(),
-        (float(from_a), float(to_a)),
-        t,
-        dt,
-        psi,
-        options.to_dict(),
-        run_to_end,
+    model = _of_type("model", Model() if model is None else model, Model)
+    speed = _of_type(
+        "speed", CosineRamp.article_run_up() if speed is None else speed, SpeedSchedule
     )
+    options = _of_type(
+        "options",
+        SimulationOptions(record=False) if options is None else options,
+        SimulationOptions,
+    )
+    t = _numbers("start_s", start_s)
+    dt = _numbers("duration_s", duration_s)
+    if dt.shape != t.shape:
+        raise _invalid("duration_s", f"{dt.size} values", f"one per start_s ({t.size})")
+    psi = _numbers("unbalance_phase_deg", unbalance_phase_deg)
+    if psi.size == 1 and np.ndim(unbalance_phase_deg) == 0:
+        psi = np.full(t.shape, psi[0])
+    elif psi.shape != t.shape:
+        raise _invalid(
+            "unbalance_phase_deg",
+            f"{psi.size} values",
+            f"one number, or one per start_s ({t.size})",
+        )
+    if not isinstance(run_to_end, bool):
+        raise _invalid("run_to_end", run_to_end, "true or false")
+    try:
+        raw = _core.evaluate_batch(
+            model.to_dict(),
+            speed.to_dict(),
+            (_as_float("from_a", from_a), _as_float("to_a", to_a)),
+            t,
+            dt,
+            psi,
+            options.to_dict(),
+            run_to_end,
+            cancel,
+        )
+    except Interrupted as exc:
+        if isinstance(getattr(exc, "partial", None), dict):
+            exc.partial = _table(exc.partial, t, dt, psi)
+        raise
+    return _table(raw, t, dt, psi)
+
+
+def _numbers(field: str, values: object) -> np.ndarray:
+    """A flat float array of ``values``, refusing strings, booleans and nested sequences."""
+    try:
+        array = np.asarray(values)
+    except (TypeError, ValueError):  # ragged nesting
+        raise _invalid(field, values, "numbers (a scalar or a one-dimensional array)") from None
+    if array.dtype == bool or not (
+        np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)
+    ):
+        if array.size == 0 and array.dtype != bool:
+            return np.zeros(0)
+        raise _invalid(field, values, "numbers (a scalar or a one-dimensional array)")
+    if array.ndim > 1:
+        raise _invalid(field, f"an array of shape {array.shape}", "a one-dimensional array")
+    return np.ascontiguousarray(array, dtype=float).ravel()
+
+
+def _table(raw: dict, t: np.ndarray, dt: np.ndarray, psi: np.ndarray) -> pd.DataFrame:
     table = pd.DataFrame(
         {
             "T_s": t,

@@ -12,34 +12,56 @@
 
 Every error is one line ``mrsfd: error: ...`` on stderr: exit code 2 for bad usage or input
 (flags, configuration, values out of range), 1 for a run that failed (contact, solver, files).
+Ctrl-C stops any command within a fraction of a second with the one line ``mrsfd: interrupted``
+and exit code 130; what was finished (the phases of ``optimize``) is printed first. A result
+outside the model's range is printed with one line ``mrsfd: warning: ...``.
+
+Only the standard library is imported at the top: NumPy, pandas and the core load inside
+``main``, where Ctrl-C is handled, so an interrupt during start-up never prints a traceback.
 """
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
-import json
-import math
-import os
+import signal
 import sys
-from collections.abc import Callable, Sequence
-from typing import Any, NoReturn
 
-from mrsfd.config import Config, article_toml, load_config
-from mrsfd.errors import InvalidInputError, MrsfdError
-from mrsfd.linear import critical_speeds
-from mrsfd.results import SimulationResult
-from mrsfd.schedules import (
-    ConstantCurrent,
-    CosineRamp,
-    CurrentSchedule,
-    LinearCurrentRamp,
-)
+
+def _defer_sigint() -> list[object]:
+    """Until ``main`` has loaded the package, Ctrl-C is only noted (main reports it): a signal
+    during an import cannot end in a traceback, nor inside NumPy's import, which turns it into
+    an ImportError. Main thread only (elsewhere signal.signal raises ValueError). Returns
+    [the handler to restore], or [] if nothing was installed."""
+    try:
+        previous = signal.signal(signal.SIGINT, lambda *_: _SIGINT_AT_START_UP.append(True))
+    except ValueError:
+        return []
+    return [signal.default_int_handler if previous is None else previous]
+
+
+_SIGINT_AT_START_UP: list[bool] = []
+_HANDLER_BEFORE = _defer_sigint()
+
+import argparse  # noqa: E402 (after the handler, on purpose)
+import dataclasses  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import os  # noqa: E402
+import re  # noqa: E402
+import warnings  # noqa: E402
+from collections.abc import Callable, Sequence  # noqa: E402
+from typing import TYPE_CHECKING, Any, NoReturn  # noqa: E402
+
+if TYPE_CHECKING:
+    from mrsfd.config import Config
+    from mrsfd.results import SimulationResult
+    from mrsfd.schedules import CurrentSchedule
 
 __all__ = ["main"]
 
 EXIT_FAILURE = 1
 EXIT_USAGE = 2
+#: 128 + SIGINT, as a shell reports a command stopped by Ctrl-C.
+EXIT_INTERRUPTED = 130
 
 
 class UsageError(Exception):
@@ -50,8 +72,28 @@ class OutputError(Exception):
     """A result file could not be written (exit code 1)."""
 
 
+class _StoreOnce(argparse._StoreAction):
+    """A value flag given twice is a mistake to report, not a silent "last one wins"."""
+
+    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: Any = None):
+        if getattr(namespace, f"_seen_{self.dest}", False):
+            raise UsageError(f"{option_string} given twice (see '{parser.prog} --help')")
+        setattr(namespace, f"_seen_{self.dest}", True)
+        super().__call__(parser, namespace, values, option_string)
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error instead of usage + error."""
+    """argparse with a one-line error instead of usage + error, value flags given at most once,
+    and negative numbers in any notation read as values (``--drop-start -1e9``)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.register("action", None, _StoreOnce)  # the default action
+        self.register("action", "store", _StoreOnce)
+        # argparse's own pattern knows -1 and -.5 but not -1e9 or -1.5E-3.
+        self._negative_number_matcher = re.compile(
+            r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-inf(inity)?$|^-nan$", re.IGNORECASE
+        )
 
     def error(self, message: str) -> NoReturn:
         raise UsageError(f"{message} (see '{self.prog} --help')")
@@ -219,6 +261,53 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    if not _HANDLER_BEFORE:  # a later call in the same process
+        _HANDLER_BEFORE.extend(_defer_sigint())
+    try:
+        import mrsfd.config  # noqa: F401 (NumPy, pandas and the core, under the deferral)
+    except ImportError as exc:
+        return _fail(exc, EXIT_FAILURE)
+    finally:
+        while _HANDLER_BEFORE:  # the start-up is over: Ctrl-C raises again
+            signal.signal(signal.SIGINT, _HANDLER_BEFORE.pop())  # type: ignore[arg-type]
+    if _SIGINT_AT_START_UP:
+        _SIGINT_AT_START_UP.clear()
+        print("mrsfd: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            warnings.showwarning = _show_warning
+            return _run(argv)
+    except KeyboardInterrupt as exc:
+        # A second Ctrl-C while this line is written must not add a traceback to it.
+        previous = _ignore_sigint()
+        try:
+            detail = " ".join(str(exc).split()).removeprefix("interrupted")
+            print(f"mrsfd: interrupted{detail}", file=sys.stderr)
+            sys.stderr.flush()
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
+        return EXIT_INTERRUPTED
+
+
+def _ignore_sigint() -> Any:
+    """Ignore SIGINT (main thread only, where handlers live); the previous handler, or None."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _show_warning(message: Any, category: Any, *args: Any, **kwargs: Any) -> None:
+    print(f"mrsfd: warning: {' '.join(str(message).split())}", file=sys.stderr)
+
+
+def _run(argv: Sequence[str] | None) -> int:
+    from mrsfd.errors import InvalidInputError, MrsfdError  # loads the core
+
     try:
         args = build_parser().parse_args(argv)
         args.run(args)
@@ -237,9 +326,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_FAILURE
     except ImportError as exc:
         return _fail(exc, EXIT_FAILURE)
-    except KeyboardInterrupt:
-        print("mrsfd: interrupted", file=sys.stderr)
-        return 130
     except Exception as exc:
         if os.environ.get("MRSFD_TRACEBACK"):
             raise
@@ -259,8 +345,14 @@ def _fail(error: object, code: int) -> int:
 # simulate
 
 
+def _config(args: argparse.Namespace) -> Config:
+    from mrsfd.config import Config, load_config
+
+    return load_config(args.config) if args.config else Config.article()
+
+
 def _simulate(args: argparse.Namespace) -> None:
-    config = load_config(args.config) if args.config else Config.article()
+    config = _config(args)
     config = config.replace(speed=_speed(config, args), current=_current(config, args))
     overrides: dict[str, Any] = {"record": True}
     if args.psi is not None:
@@ -280,6 +372,8 @@ def _simulate(args: argparse.Namespace) -> None:
 
 
 def _speed(config: Config, args: argparse.Namespace) -> Any:
+    from mrsfd.schedules import CosineRamp
+
     if not args.run_down:
         return config.speed
     if not isinstance(config.speed, CosineRamp):
@@ -291,10 +385,17 @@ def _speed(config: Config, args: argparse.Namespace) -> Any:
 
 
 def _current(config: Config, args: argparse.Namespace) -> CurrentSchedule:
+    from mrsfd.schedules import ConstantCurrent, LinearCurrentRamp
+
     drop = _pair(args, "drop")
     rise = _pair(args, "rise")
     if drop and rise:
         raise UsageError("--drop-* and --rise-* cannot be combined")
+    if rise and not args.run_down:
+        raise UsageError(
+            "--rise-start/--rise-duration describe the current rise of a run-down: add "
+            "--run-down, or use --drop-start/--drop-duration for the run-up"
+        )
     amps = 1.0 if args.current is None else args.current
     if drop:
         return LinearCurrentRamp.drop(start_s=drop[0], duration_s=drop[1], from_a=amps)
@@ -385,7 +486,7 @@ def _micro() -> str:
 
 
 def _optimizer_inputs(args: argparse.Namespace) -> dict[str, Any]:
-    config = load_config(args.config) if args.config else Config.article()
+    config = _config(args)
     speed = _speed(config, args)
     return {
         "model": config.model,
@@ -410,11 +511,27 @@ def _optimize(args: argparse.Namespace) -> None:
         kwargs["max_evaluations"] = args.max_evaluations
     if args.maxfun is not None:
         kwargs["maxfun"] = args.maxfun
+    from mrsfd.errors import Interrupted
+
     phases = args.psi if args.psi is not None else [240.0]
-    with _progress(not args.json, f"optimizing {len(phases)} phase(s)", len(phases)) as tick:
-        sweep = optimize_phases(phases, on_done=lambda _: tick(), **kwargs)
+    try:
+        with _progress(not args.json, f"optimizing {len(phases)} phase(s)", len(phases)) as tick:
+            sweep = optimize_phases(phases, on_done=lambda _: tick(), **kwargs)
+    except Interrupted as exc:
+        # The phases that finished are printed (their JSON flagged), then the one line.
+        done = getattr(exc, "partial", None)
+        if done is not None and done.results:
+            _print_optimum(args, done, interrupted=True)
+        raise
+    _print_optimum(args, sweep)
+
+
+def _print_optimum(args: argparse.Namespace, sweep: Any, interrupted: bool = False) -> None:
     if args.json:
-        print(json.dumps({"results": [r.to_json_dict() for r in sweep.results]}))
+        out: dict[str, Any] = {"results": [r.to_json_dict() for r in sweep.results]}
+        if interrupted:
+            out["interrupted"] = True
+        print(json.dumps(out))
         return
     blocks = [_human_optimum(r) for r in sweep.results]
     if len(sweep.results) > 1:
@@ -511,6 +628,7 @@ def _human_sweep(sweep: Any) -> str:
 
 def _phase_independent(args: argparse.Namespace) -> None:
     from mrsfd.phase import phase_independent
+    from mrsfd.schedules import CosineRamp
 
     inputs = _optimizer_inputs(args)
     speed = inputs["speed"]
@@ -556,7 +674,9 @@ def _phase_independent(args: argparse.Namespace) -> None:
 
 
 def _critical_speeds(args: argparse.Namespace) -> None:
-    config = load_config(args.config) if args.config else Config.article()
+    from mrsfd.linear import critical_speeds
+
+    config = _config(args)
     speeds = critical_speeds(config.model)
     if args.json:
         print(json.dumps(speeds.to_dict()))
@@ -573,6 +693,8 @@ def _critical_speeds(args: argparse.Namespace) -> None:
 
 
 def _config_show(args: argparse.Namespace) -> None:
+    from mrsfd.config import article_toml
+
     sys.stdout.write(article_toml())
 
 

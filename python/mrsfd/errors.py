@@ -9,22 +9,54 @@ schedules and options.
 
     MrsfdError                    every error mrsfd raises on purpose
     ├── InvalidInputError         a field outside its allowed range (also a ValueError)
-    │   └── ConfigError           ... found in a configuration file (names section.key)
+    │   ├── ConfigError           ... found in a configuration file (names section.key)
+    │   └── InvalidTypeError      an argument of the wrong type (also a TypeError)
     ├── ContactError              the journal touched the damper ring (time, position)
-    └── SolverError               the integrator or the periodic-orbit solver failed
+    ├── SolverError               the integrator or the periodic-orbit solver failed, or the
+    │                             state blew up (time, last finite state, likely cause)
+    └── InternalError             a bug in mrsfd (a Rust panic caught at the binding)
+
+    KeyboardInterrupt
+    └── Interrupted               Ctrl-C (or a cancel token) stopped a long call; ``partial``
+                                  holds what was finished (a batch table, the search so far)
+
+``Interrupted`` is deliberately not an ``MrsfdError``: ``except Exception`` must not swallow
+Ctrl-C. ``MrsfdWarning`` flags a result that is computed but physically doubtful.
 """
 
 from __future__ import annotations
 
-from mrsfd._core import ContactError, InvalidInputError, MrsfdError, SolverError
+from typing import Any
+
+from mrsfd._core import (
+    ContactError,
+    InternalError,
+    Interrupted,
+    InvalidInputError,
+    MrsfdError,
+    SolverError,
+)
 
 __all__ = [
     "ConfigError",
     "ContactError",
+    "InternalError",
+    "Interrupted",
     "InvalidInputError",
+    "InvalidTypeError",
     "MrsfdError",
+    "MrsfdWarning",
     "SolverError",
 ]
+
+
+class InvalidTypeError(InvalidInputError, TypeError):
+    """An argument of the wrong type (a dict where a ``mrsfd.Model`` belongs, say): an
+    ``InvalidInputError`` that ``except TypeError`` also catches."""
+
+
+class MrsfdWarning(UserWarning):
+    """A result that was computed but lies outside the range the model is meant for."""
 
 
 class ConfigError(InvalidInputError):
@@ -52,6 +84,16 @@ def _as_float(field: str, value: object) -> float:
     if isinstance(value, bool) or not _is_real(value):
         raise _invalid(field, value, "a number")
     return float(value)  # type: ignore[arg-type]
+
+
+def _of_type(field: str, value: object, kind: type) -> Any:
+    """``value`` if it is a ``kind``, else an InvalidTypeError naming ``field`` and the type."""
+    if not isinstance(value, kind):
+        raise InvalidTypeError(
+            f"invalid {field}: {value!r} (allowed: a mrsfd.{kind.__name__}, "
+            f"not {type(value).__name__})"
+        )
+    return value
 
 
 def _as_int(field: str, value: object) -> int:

@@ -26,7 +26,15 @@ import numpy as np
 import pandas as pd
 
 from mrsfd import _core
-from mrsfd.errors import InvalidInputError
+from mrsfd.errors import (
+    Interrupted,
+    InvalidInputError,
+    SolverError,
+    _as_float,
+    _as_int,
+    _invalid,
+    _of_type,
+)
 from mrsfd.model import Model
 from mrsfd.schedules import CosineRamp, SpeedSchedule
 from mrsfd.simulation import SimulationOptions
@@ -126,6 +134,7 @@ def optimize(
     max_evaluations: int = 2000,
     bounds: tuple[tuple[float, float], tuple[float, float]] | None = None,
     maxfun: int = 60,
+    cancel: _core.CancelToken | None = None,
 ) -> OptimizationResult:
     """The (T, ΔT) of the linear current ramp that minimizes R for one unbalance phase.
 
@@ -153,39 +162,91 @@ def optimize(
         ((T_lo, dT_lo), (T_hi, dT_hi)); None is T in [t0 − ta, t0 + ta], ΔT in [0, 2 ta].
     maxfun
         DIRECT's evaluation budget.
+    cancel
+        A ``mrsfd._core.CancelToken`` through which another thread can stop the search.
+
+    Ctrl-C (or the token) stops the search within one integration step and raises
+    :class:`mrsfd.Interrupted` whose ``partial`` is the result so far (``termination``
+    "cancelled"; its optimum is NaN if no point had finished).
     """
     if method not in METHODS:
         raise InvalidInputError(
             f"method = {method!r} is not allowed (allowed: {', '.join(METHODS)})"
         )
-    model = Model() if model is None else model
+    model = _of_type("model", Model() if model is None else model, Model)
     if speed is None:
         speed = CosineRamp.article_run_down() if run_down else CosineRamp.article_run_up()
+    _of_type("speed", speed, SpeedSchedule)
     options = SimulationOptions(record=False) if options is None else options
+    _of_type("options", options, SimulationOptions)
     if options.record:
         options = dataclasses.replace(options, record=False)
+    if not isinstance(run_down, bool):
+        raise _invalid("run_down", run_down, "true or false")
     ramp = (0.0, 1.0) if run_down else (1.0, 0.0)
+    psi = _as_float("psi_deg", psi_deg)
+    box = None if bounds is None else _box(bounds)
     if method == "direct":
-        return _direct(model, speed, ramp, float(psi_deg), options, bounds, maxfun, run_down)
-    raw = _core.optimize(
+        count = _as_int("maxfun", maxfun)
+        if count < 1:
+            raise _invalid("maxfun", count, "at least 1")
+        return _direct(model, speed, ramp, psi, options, box, count, run_down, cancel)
+    call = (
         model.to_dict(),
         speed.to_dict(),
         ramp,
-        float(psi_deg),
+        psi,
         method,
-        (float(start[0]), float(start[1])),
-        (float(edges[0]), float(edges[1])),
-        float(accuracy),
+        _pair("start", start),
+        _pair("edges", edges),
+        _as_float("accuracy", accuracy),
         options.to_dict(),
-        int(max_evaluations),
-        bounds,
+        _count("max_evaluations", max_evaluations),
+        box,
+        cancel,
     )
+    try:
+        raw = _core.optimize(*call)
+    except Interrupted as exc:
+        if isinstance(getattr(exc, "partial", None), dict):
+            exc.partial = _result(exc.partial, psi, method, run_down)
+        raise
+    return _result(raw, psi, method, run_down)
+
+
+def _pair(field: str, value: object) -> tuple[float, float]:
+    """Two numbers (a string such as "10.7,0.4" is refused, not read character by character)."""
+    if isinstance(value, (str, bytes)):
+        raise _invalid(field, value, "a pair of numbers")
+    try:
+        a, b = value  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise _invalid(field, value, "a pair of numbers") from None
+    return (_as_float(f"{field}[0]", a), _as_float(f"{field}[1]", b))
+
+
+def _box(value: object) -> tuple[tuple[float, float], tuple[float, float]]:
+    try:
+        lower, upper = value  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise _invalid("bounds", value, "((T_lo, dT_lo), (T_hi, dT_hi))") from None
+    return (_pair("bounds[0]", lower), _pair("bounds[1]", upper))
+
+
+def _count(field: str, value: object) -> int:
+    n = _as_int(field, value)
+    if n < 1:
+        raise _invalid(field, n, "at least 1")
+    return n
+
+
+def _result(raw: dict[str, Any], psi: float, method: str, run_down: bool) -> OptimizationResult:
     unc = raw["uncertainty_s"]
     return OptimizationResult(
         T_s=float(raw["T_s"]),
         dT_s=float(raw["dT_s"]),
         R_um=float(raw["R_m"]) * _UM,
-        psi_deg=float(psi_deg),
+        psi_deg=psi,
         method=method,
         evaluations=int(raw["evaluations"]),
         termination=str(raw["termination"]),
@@ -193,15 +254,10 @@ def optimize(
         wall_time_s=float(raw["wall_time_s"]),
         iterations=_iterations_frame(method, raw["iterations"]),
         history=_history_frame(raw["history"]),
-        bounds=_bounds(raw["bounds"]),
+        bounds=_box(raw["bounds"]),
         run_down=run_down,
         raw_iterations=tuple(raw["iterations"]),
     )
-
-
-def _bounds(b: Any) -> tuple[tuple[float, float], tuple[float, float]]:
-    (a0, a1), (b0, b1) = b
-    return ((float(a0), float(a1)), (float(b0), float(b1)))
 
 
 def _history_frame(history: Sequence[Sequence[Any]]) -> pd.DataFrame:
@@ -269,6 +325,7 @@ def _direct(
     bounds: tuple[tuple[float, float], tuple[float, float]] | None,
     maxfun: int,
     run_down: bool,
+    cancel: _core.CancelToken | None,
 ) -> OptimizationResult:
     try:
         from scipy.optimize import Bounds, direct
@@ -276,7 +333,7 @@ def _direct(
         raise ImportError(
             "method 'direct' needs SciPy: pip install scipy (or the 'test' extra)"
         ) from exc
-    box = _default_bounds(speed) if bounds is None else _bounds(bounds)
+    box = _default_bounds(speed) if bounds is None else bounds
     model_d, speed_d, opts = model.to_dict(), speed.to_dict(), options.to_dict()
     history: list[list[Any]] = []
     cache: dict[tuple[float, float], float] = {}
@@ -294,6 +351,7 @@ def _direct(
             np.array([psi]),
             opts,
             False,
+            cancel,
         )
         ok = int(raw["status"][0]) == 0
         r = float(raw["max_radial_displacement_m"][0]) if ok else math.inf
@@ -303,18 +361,37 @@ def _direct(
         return cache[key]
 
     started = time.perf_counter()
-    found = direct(
-        objective,
-        Bounds([box[0][0], box[0][1]], [box[1][0], box[1][1]]),
-        maxfun=int(maxfun),
-        locally_biased=True,
-    )
-    wall = time.perf_counter() - started
-    finite = [h for h in history if math.isfinite(h[2])]
-    best = min(finite, key=lambda h: h[2]) if finite else [found.x[0], found.x[1], math.inf]
+    try:
+        found = direct(
+            objective,
+            Bounds([box[0][0], box[0][1]], [box[1][0], box[1][1]]),
+            maxfun=int(maxfun),
+            locally_biased=True,
+        )
+    except Interrupted as exc:
+        exc.partial = _direct_result(
+            history, "cancelled", time.perf_counter() - started, psi, box, run_down
+        )
+        raise
     termination = "converged" if found.status in (3, 4, 5) else "budget"
-    if found.status in (1, 2):
-        termination = "budget"
+    if not any(math.isfinite(h[2]) for h in history):
+        raise SolverError(
+            f"no point of the search could be evaluated ({len(history)} tried); the first: "
+            f"T = {history[0][0]} s, dT = {history[0][1]} s, {history[0][3]}"
+        )
+    return _direct_result(history, termination, time.perf_counter() - started, psi, box, run_down)
+
+
+def _direct_result(
+    history: list[list[Any]],
+    termination: str,
+    wall: float,
+    psi: float,
+    box: tuple[tuple[float, float], tuple[float, float]],
+    run_down: bool,
+) -> OptimizationResult:
+    finite = [h for h in history if math.isfinite(h[2])]
+    best = min(finite, key=lambda h: h[2]) if finite else [math.nan, math.nan, math.nan]
     return OptimizationResult(
         T_s=float(best[0]),
         dT_s=float(best[1]),

@@ -11,14 +11,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Any
 
 import pandas as pd
 
 from mrsfd import _core
-from mrsfd.errors import InvalidInputError
+from mrsfd.errors import Interrupted, InvalidInputError, _as_float, _as_int, _invalid
 from mrsfd.model import Model
 from mrsfd.optimization import OptimizationResult, optimize
 from mrsfd.results import SimulationResult
@@ -78,19 +78,44 @@ def optimize_phases(
 
     ``on_done`` is called (from the worker thread) with each result as it finishes.
     """
-    phases = [float(p) for p in psi_deg]
+    if isinstance(psi_deg, (str, bytes)):
+        raise _invalid("psi_deg", psi_deg, "a sequence of numbers")
+    phases = [_as_float(f"psi_deg[{i}]", p) for i, p in enumerate(psi_deg)]
     if not phases:
         raise InvalidInputError("psi_deg is empty: give at least one phase")
+    workers = _as_int("max_workers", max_workers)
+    # One token for every thread: Ctrl-C reaches only this (the main) thread, which raises it.
+    token = _core.CancelToken()
+    finished: dict[int, OptimizationResult] = {}
 
-    def one(psi: float) -> OptimizationResult:
-        result = optimize(psi_deg=psi, **kwargs)
+    def one(i: int, psi: float) -> OptimizationResult:
+        result = optimize(psi_deg=psi, cancel=token, **kwargs)
+        finished[i] = result
         if on_done is not None:
             on_done(result)
         return result
 
-    with ThreadPoolExecutor(max_workers=max(1, int(max_workers))) as pool:
-        results = tuple(pool.map(one, phases))
-    return PhaseSweep(results)
+    pool = ThreadPoolExecutor(max_workers=max(1, workers))
+    try:
+        futures = [pool.submit(one, i, psi) for i, psi in enumerate(phases)]
+        # Wait in short slices: the kernel may hand SIGINT to a worker thread, and a main
+        # thread blocked without a timeout would then never run the Python handler.
+        while wait(futures, timeout=0.05, return_when=FIRST_EXCEPTION).not_done:
+            if any(f.done() and f.exception() is not None for f in futures):
+                break
+        return PhaseSweep(tuple(f.result() for f in futures))
+    except KeyboardInterrupt:
+        token.cancel()
+        pool.shutdown(wait=True, cancel_futures=True)
+        done = PhaseSweep(tuple(finished[i] for i in sorted(finished)))
+        error = Interrupted(f"interrupted: {len(done.results)} of {len(phases)} phases finished")
+        error.partial = done
+        raise error from None
+    except BaseException:
+        token.cancel()  # one phase failed: the others need not run to the end
+        raise
+    finally:
+        pool.shutdown(wait=True)
 
 
 def ramp_speed(speed: CosineRamp, t_s: float) -> float:

@@ -9,12 +9,13 @@ R = 45... μm
 from __future__ import annotations
 
 import enum
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from mrsfd import _core
-from mrsfd.errors import InvalidInputError, _as_float, _as_int, _invalid
+from mrsfd.errors import InvalidInputError, MrsfdWarning, _as_float, _as_int, _invalid, _of_type
 from mrsfd.model import Model
 from mrsfd.results import SimulationResult
 from mrsfd.schedules import ConstantCurrent, CosineRamp, CurrentSchedule, SpeedSchedule
@@ -220,12 +221,9 @@ def simulate(
     model = Model() if model is None else model
     speed = CosineRamp.article_run_up() if speed is None else speed
     current = ConstantCurrent(1.0) if current is None else current
-    if not isinstance(model, Model):
-        raise TypeError(f"model must be a mrsfd.Model, not {type(model).__name__}")
-    if not isinstance(speed, SpeedSchedule):
-        raise TypeError(f"speed must be a mrsfd speed schedule, not {type(speed).__name__}")
-    if not isinstance(current, CurrentSchedule):
-        raise TypeError(f"current must be a mrsfd current schedule, not {type(current).__name__}")
+    _of_type("model", model, Model)
+    _of_type("speed", speed, SpeedSchedule)
+    _of_type("current", current, CurrentSchedule)
     options = SimulationOptions(
         unbalance_phase_deg=unbalance_phase_deg,
         t_end_s=t_end_s,
@@ -248,9 +246,38 @@ def run(
     speed: SpeedSchedule,
     current: CurrentSchedule,
     options: SimulationOptions,
+    cancel: _core.CancelToken | None = None,
 ) -> SimulationResult:
-    """``simulate`` with the options already gathered in one object (what ``Config`` holds)."""
-    raw = _core.simulate(model.to_dict(), speed.to_dict(), current.to_dict(), options.to_dict())
-    return SimulationResult.from_core(
+    """``simulate`` with the options already gathered in one object (what ``Config`` holds).
+
+    Ctrl-C stops the run within one integration step (``mrsfd.Interrupted``); so does
+    ``cancel.cancel()`` from another thread, given a ``mrsfd._core.CancelToken``.
+    """
+    raw = _core.simulate(
+        model.to_dict(), speed.to_dict(), current.to_dict(), options.to_dict(), cancel
+    )
+    result = SimulationResult.from_core(
         raw, model=model, speed=speed, current=current, options=options
     )
+    _warn_if_out_of_range(result, model)
+    return result
+
+
+#: Beyond this many damper clearances off the bearing centre line the disc's result is flagged.
+_FAR_CLEARANCES = 10.0
+
+
+def _warn_if_out_of_range(result: SimulationResult, model: Model) -> None:
+    """Warn about a disc that moved far beyond the damper clearance: the Jeffcott model (a
+    linear, massless shaft in small deflection) is computed there but means little."""
+    clearance = model.damper.clearance_m
+    r = result.max_radial_displacement_run_m
+    if r > _FAR_CLEARANCES * clearance:
+        warnings.warn(
+            f"the disc moved {r:.3g} m off the bearing centre line, {r / clearance:.3g} times "
+            f"the damper clearance: far outside the small deflections the linear shaft model "
+            f"describes (check the unbalance, rotor.unbalance_eccentricity_m = "
+            f"{model.rotor.unbalance_eccentricity_m:g} m, and the damping)",
+            MrsfdWarning,
+            stacklevel=4,  # the caller of simulate (through run)
+        )

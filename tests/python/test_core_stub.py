@@ -51,7 +51,7 @@ def test_exceptions_have_the_stubbed_hierarchy():
     for node in _stub_definitions().values():
         if isinstance(node, ast.ClassDef):
             bases = {ast.unparse(b) for b in node.bases}
-            actual = {b.__name__ for b in getattr(_core, node.name).__bases__}
+            actual = {b.__name__ for b in getattr(_core, node.name).__bases__ if b is not object}
             assert bases == actual, node.name
 
 

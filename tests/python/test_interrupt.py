@@ -1,0 +1,226 @@
+"""Ctrl-C everywhere (issue 8): every long command and call stops within a fraction of a second
+of SIGINT, with exit code 130 and one line (CLI) or ``mrsfd.Interrupted`` carrying what was
+finished (API); no traceback, no panic. And no Rust panic ever crosses the binding.
+
+The CLI tests run real subprocesses and send a real SIGINT once the work is surely inside the
+core; each command is given work that lasts several seconds, so the signal lands mid-run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import mrsfd
+import numpy as np
+import pytest
+from mrsfd import _core
+
+#: Time from SIGINT to exit that the issue allows (measured: ~0.03-0.1 s on 2 cores); the
+#: bound is looser than the aim so that a loaded CI host does not fail the suite.
+EXIT_BOUND_S = 1.0
+#: When SIGINT is sent: start-up (imports, settled orbit) is over by then.
+SIGNAL_AFTER_S = 2.0
+
+
+def _interrupt(args: list[str], after_s: float = SIGNAL_AFTER_S) -> tuple[int, float, str, str]:
+    """Run ``args``, SIGINT it after ``after_s``; (exit code, seconds to exit, stdout, stderr)."""
+    process = subprocess.Popen(
+        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env()
+    )
+    time.sleep(after_s)
+    assert process.poll() is None, "the command ended before the signal: give it more work"
+    sent = time.perf_counter()
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=30)
+    return process.returncode, time.perf_counter() - sent, out, err
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    env.pop("MRSFD_TRACEBACK", None)
+    return env
+
+
+def _mrsfd() -> list[str]:
+    return [sys.executable, "-c", "import sys; from mrsfd.cli import main; sys.exit(main())"]
+
+
+def _assert_one_line(err: str) -> None:
+    assert "Traceback" not in err and "panicked" not in err, err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("mrsfd: interrupted"), err
+
+
+LONG_COMMANDS = {
+    "simulate": ["simulate", "--t-end", "2000", "--json"],
+    # Nelder-Mead to a tolerance it cannot reach: it runs until the budget (minutes).
+    "optimize": ["optimize", "--psi", "240", "--method", "nelder-mead", "--tol", "1e-12"],
+    "phase sweep": ["optimize", "--psi", "0,60,120,180,240,300", "--tol", "1e-7", "--json"],
+    "phase-independent": ["phase-independent", "--json"],
+    "direct": ["optimize", "--method", "direct", "--maxfun", "100000"],
+}
+
+
+@pytest.mark.parametrize("name", sorted(LONG_COMMANDS))
+def test_sigint_stops_a_long_command_at_once(name):
+    code, elapsed, out, err = _interrupt(_mrsfd() + LONG_COMMANDS[name])
+    print(f"{name}: SIGINT to exit {elapsed:.3f} s")
+    assert code == 130, (code, err)
+    assert elapsed < EXIT_BOUND_S, f"{name} took {elapsed:.2f} s to stop"
+    _assert_one_line(err)
+
+
+def test_an_interrupted_phase_sweep_prints_the_phases_it_finished():
+    # Twelve phases of ~0.5 s on two workers: by 3 s some have finished, most have not.
+    phases = ",".join(str(30 * k) for k in range(12))
+    code, _, out, err = _interrupt(_mrsfd() + ["optimize", "--psi", phases, "--json"], 3.0)
+    assert code == 130, err
+    _assert_one_line(err)
+    data = json.loads(out)
+    assert data["interrupted"] is True
+    assert 0 < len(data["results"]) < 12
+    assert all(np.isfinite(r["R_um"]) for r in data["results"])
+
+
+def test_sigint_during_start_up_never_prints_a_traceback():
+    """From the first line of ``mrsfd.cli`` Ctrl-C is handled: during the imports (NumPy,
+    pandas, the core load inside ``main``), and after. The first ~40 ms of a process are the
+    interpreter's own start-up, which prints its own KeyboardInterrupt; the delays start later."""
+    for after_s in (0.08, 0.1, 0.12, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6):
+        process = subprocess.Popen(
+            ["mrsfd", *LONG_COMMANDS["optimize"]],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=_env(),
+        )
+        time.sleep(after_s)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=30)
+        assert process.returncode == 130, (after_s, process.returncode, err)
+        _assert_one_line(err)
+
+
+BATCH_SCRIPT = textwrap.dedent(
+    """
+    import json, sys
+    import numpy as np
+    import mrsfd
+    try:
+        mrsfd.evaluate_batch(start_s=np.linspace(10.3, 10.9, 4000), duration_s=np.full(4000, 0.5))
+    except mrsfd.Interrupted as exc:
+        table = exc.partial
+        print(json.dumps({
+            "ok": int((table["status"] == 0).sum()),
+            "cancelled": int((table["status"] == 4).sum()),
+            "finite": bool(np.isfinite(table.loc[table["status"] == 0, "R_um"]).all()),
+        }))
+        sys.exit(130)
+    """
+)
+
+
+def test_sigint_stops_a_batch_and_keeps_the_finished_points():
+    code, elapsed, out, err = _interrupt([sys.executable, "-c", BATCH_SCRIPT], after_s=3.0)
+    print(f"evaluate_batch: SIGINT to exit {elapsed:.3f} s")
+    assert code == 130, err
+    assert elapsed < EXIT_BOUND_S
+    counts = json.loads(out)
+    assert counts["ok"] > 0 and counts["cancelled"] > 0 and counts["finite"], counts
+    assert counts["ok"] + counts["cancelled"] == 4000
+
+
+# The API in this process: a timer raises SIGINT in the main thread, as Ctrl-C would.
+
+
+def _sigint_after(seconds: float) -> threading.Timer:
+    timer = threading.Timer(seconds, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    return timer
+
+
+def _timed_interrupt(call, after_s: float = 0.5):
+    timer = _sigint_after(after_s)
+    started = time.perf_counter()
+    try:
+        with pytest.raises(mrsfd.Interrupted) as info:
+            call()
+    finally:
+        timer.cancel()
+    return info.value, time.perf_counter() - started - after_s
+
+
+def test_simulate_raises_interrupted_on_ctrl_c():
+    error, late = _timed_interrupt(lambda: mrsfd.simulate(t_end_s=3000.0, record=False))
+    assert isinstance(error, KeyboardInterrupt) and not isinstance(error, Exception)
+    assert "interrupted at t =" in str(error)
+    assert late < EXIT_BOUND_S
+
+
+def test_optimize_raises_interrupted_with_the_search_so_far():
+    error, late = _timed_interrupt(
+        lambda: mrsfd.optimize(method="nelder-mead", accuracy=1e-12), after_s=1.0
+    )
+    assert late < EXIT_BOUND_S
+    partial = error.partial
+    assert isinstance(partial, mrsfd.OptimizationResult)
+    assert partial.termination == "cancelled"
+    assert partial.evaluations > 0 and np.isfinite(partial.R_um)
+    # Only finished runs are in the history: none is a "failed: interrupted" point.
+    assert not partial.history["status"].str.contains("interrupted").any()
+
+
+def test_optimize_phases_raises_interrupted_with_the_finished_phases():
+    error, late = _timed_interrupt(
+        lambda: mrsfd.optimize_phases([0.0, 60.0, 120.0, 180.0], accuracy=1e-9), after_s=1.0
+    )
+    assert late < EXIT_BOUND_S
+    assert isinstance(error.partial, mrsfd.PhaseSweep)
+    assert len(error.partial.results) < 4
+
+
+def test_the_phases_finished_before_ctrl_c_are_kept():
+    """Deterministic: the signal is sent when the first phase has finished."""
+    with pytest.raises(mrsfd.Interrupted) as info:
+        mrsfd.optimize_phases(
+            [240.0, 0.0, 60.0, 120.0],
+            max_workers=1,
+            on_done=lambda _: os.kill(os.getpid(), signal.SIGINT),
+        )
+    done = info.value.partial.results
+    assert [r.psi_deg for r in done] == [240.0]
+    assert done[0].R_um == pytest.approx(395.109, abs=0.01)  # the full search (docs: validation)
+
+
+def test_a_cancel_token_stops_a_batch_from_another_thread():
+    token = _core.CancelToken()
+    threading.Timer(0.5, token.cancel).start()
+    started = time.perf_counter()
+    with pytest.raises(mrsfd.Interrupted) as info:
+        mrsfd.evaluate_batch(
+            start_s=np.linspace(10.3, 10.9, 2000), duration_s=np.full(2000, 0.5), cancel=token
+        )
+    assert time.perf_counter() - started < 0.5 + EXIT_BOUND_S
+    table = info.value.partial
+    assert set(table["status"]) <= {0, 4} and (table["status"] == 4).any()
+    assert (table.loc[table["status"] == 4, "message"].str.startswith("interrupted")).all()
+    assert token.cancelled
+
+
+# No panic crosses the binding.
+
+
+@pytest.mark.parametrize("place", ["here", "worker", "rayon"])
+def test_a_panic_is_an_internal_error_not_a_panic_exception(place, capfd):
+    with pytest.raises(mrsfd.InternalError, match="a bug") as info:
+        _core._panic_for_test(place)
+    assert "test panic" in str(info.value)
+    assert isinstance(info.value, mrsfd.MrsfdError)
+    assert "panicked" not in capfd.readouterr().err  # recorded for the message, not printed
