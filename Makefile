@@ -1,7 +1,7 @@
 # One set of commands for people and CI. Warnings are errors.
 PYTHON ?= python3
 
-.PHONY: install test lint rust-test py-test
+.PHONY: install test lint docs rust-test py-test
 
 install:
 	$(PYTHON) -m pip install -e '.[test]'
@@ -12,10 +12,15 @@ lint:
 	$(PYTHON) -m ruff check python tests benchmarks
 	$(PYTHON) -m ruff format --check python tests benchmarks
 
+# The documentation site builds without a warning (broken links and anchors are errors).
+docs:
+	site=$$(mktemp -d) && trap 'rm -rf "$$site"' EXIT && \
+	NO_MKDOCS_2_WARNING=1 $(PYTHON) -m mkdocs build --strict -q -d "$$site"
+
 rust-test:
 	cargo test --workspace --exclude mrsfd-py
 
 py-test:
 	$(PYTHON) -m pytest -q tests
 
-test: install lint rust-test py-test
+test: install lint docs rust-test py-test
