@@ -1,20 +1,21 @@
-"""Plain SciPy baseline of the whole rotor model (SPEC.md §3–§5).
+"""Plain SciPy baseline of the whole rotor model (docs/theory/rotor.md, film.md, schedules.md).
 
 This is the program a user would write without ``mrsfd``: ``scipy.integrate.solve_ivp`` on the
 state x = (y, z, ẏ, ż, y_D, z_D). The journal is massless, so its velocity (ẏ_D, ż_D) is not a
 state: inside the right-hand side it is solved from the two first-order journal equations of
-SPEC.md §3 with ``scipy.optimize.root`` (warm-started from the previous call).
+docs/theory/rotor.md §3 with ``scipy.optimize.root`` (warm-started from the previous call).
 
-The film force of one damper (SPEC.md §4) is vectorised but deliberately plain:
+The film force of one damper (docs/theory/film.md) is vectorised but deliberately plain:
 
 * circumferentially, Gauss-Legendre over the squeezed half circle |φ − φ_v| < π/2, split at the
   angles where Z_C = L_D/2 (a kink of W(φ)); each piece is halved and each half graded as t³
   toward its outer end, which absorbs the square-root edges of W(φ);
-* axially, W(φ) = ∫₀^{L/2} p dZ = −∫₀^{L/2} Z p' dZ (SPEC.md §4) with Gauss-Legendre on the core
-  [0, Z_C] (SPEC.md (1)) and on [Z_C, L/2] in u with Z = Z_C + (L/2 − Z_C) u², where p' is the
-  root below p'_C (SPEC.md (4)) of the once-integrated equation (2), found by a vectorised
-  Newton iteration started left of the root (the left-hand side of (2) is increasing and concave
-  there, so the iterates rise monotonically to the root).
+* axially, W(φ) = ∫₀^{L/2} p dZ = −∫₀^{L/2} Z p' dZ (docs/theory/film.md (6.1)) with
+  Gauss-Legendre on the core [0, Z_C] (docs/theory/film.md (5.1)) and on [Z_C, L/2] in u with
+  Z = Z_C + (L/2 − Z_C) u², where p' is the root below p'_C (docs/theory/film.md (5.3)) of the
+  once-integrated equation (5.2), found by a vectorised Newton iteration started left of the
+  root (the left-hand side of (5.2) is increasing and concave there, so the iterates rise
+  monotonically to the root).
 
 It is slow and meant as a benchmark baseline and a second opinion, not as the implementation.
 
@@ -43,7 +44,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "referenc
 
 from film_reference import ARTICLE_PARAMS, film_force
 
-#: Rotor data (SPEC.md §2), SI units.
+#: Rotor data (docs/theory/rotor.md §2), SI units.
 ROTOR = {
     "m": 250.0,
     "k": 13e6,
@@ -54,18 +55,18 @@ ROTOR = {
     "g": 9.81,
 }
 
-#: Speed schedule (SPEC.md §5).
+#: Speed schedule (docs/theory/schedules.md §1).
 SPEED = {"omega_1": 150.0, "omega_2": 250.0, "t_0": 10.2, "t_a": 1.0}
 
 
 # --------------------------------------------------------------------------------------------
-# Speed and current (SPEC.md §5)
+# Speed and current (docs/theory/schedules.md)
 # --------------------------------------------------------------------------------------------
 
 
 def speed(t: float, s: dict = SPEED) -> tuple[float, float, float]:
-    """(ϑ, ω, ω̇) at time t: ω = ω_1 until t_0, then the 1 − cos run-up of SPEC.md §5 to ω_2
-    over t_a. ϑ = ∫₀ᵗ ω dt with ϑ(0) = 0, in closed form."""
+    """(ϑ, ω, ω̇) at time t: ω = ω_1 until t_0, then the 1 − cos run-up of
+    docs/theory/schedules.md §1 to ω_2 over t_a. ϑ = ∫₀ᵗ ω dt with ϑ(0) = 0, in closed form."""
     w1, w2, t0, ta = s["omega_1"], s["omega_2"], s["t_0"], s["t_a"]
     dw = w2 - w1
     if t <= t0:
@@ -86,8 +87,8 @@ def current_schedule(current) -> tuple[Callable[[float], float], list[float]]:
     """I(t) and its kink times from ``current``:
 
     * a number: constant current in A;
-    * a pair (T, ΔT): 1 A, then a linear drop to 0 A starting at T and lasting ΔT (SPEC.md §5;
-      ΔT = 0 is a sudden switch-off);
+    * a pair (T, ΔT): 1 A, then a linear drop to 0 A starting at T and lasting ΔT
+      (docs/theory/schedules.md §3; ΔT = 0 is a sudden switch-off);
     * a callable I(t) (no kinks declared).
     """
     if callable(current):
@@ -108,7 +109,7 @@ def current_schedule(current) -> tuple[Callable[[float], float], list[float]]:
 
 
 # --------------------------------------------------------------------------------------------
-# Vectorised film force (SPEC.md §4)
+# Vectorised film force (docs/theory/film.md)
 # --------------------------------------------------------------------------------------------
 
 
@@ -127,7 +128,8 @@ def _yield_and_knee(p: dict, current_a: float, h: np.ndarray, model: str):
 
 def _outer_gradient(p, h, hdot, z, tau_y, tau_c, eta_c, max_iter=200):
     """Vectorised root p' < p'_C of  (h³p' + 3h²τ_y + 8τ_C³/p'² − 12τ_yτ_C²/p'²)/η
-    − 8τ_C³/(η_C p'²) = 12 ḣ Z   (SPEC.md (2) integrated once), by Newton from the left."""
+    − 8τ_C³/(η_C p'²) = 12 ḣ Z   (docs/theory/film.md (5.2) integrated once), by Newton from the
+    left."""
     eta = p["eta"]
     inv_eta_c = 0.0 if math.isinf(eta_c) else 1.0 / eta_c
     a3 = (8.0 * tau_c**3 - 12.0 * tau_y * tau_c**2) / eta - 8.0 * tau_c**3 * inv_eta_c
@@ -142,7 +144,7 @@ def _outer_gradient(p, h, hdot, z, tau_y, tau_c, eta_c, max_iter=200):
         x = np.minimum(x - step, dp_c)
         # From the left every exact step is an increase and the convergence is quadratic, so
         # a step below 1e-10 leaves an error far below it. A non-negative step (f ≥ 0) means
-        # the round-off floor of (2) near the knee (its terms cancel there) has been reached.
+        # the round-off floor of (5.2) near the knee (its terms cancel there) has been reached.
         if np.all((step >= 0.0) | (-step <= 1e-10 * np.abs(x))):
             break
     return x
@@ -183,8 +185,8 @@ def film_force_vec(
     model: str = "biviscous",
     rule: FilmRule | None = None,
 ) -> tuple[float, float]:
-    """(F_y, F_z) of ONE damper, F = −2 R_D ∫ W(φ) (cos φ, sin φ) dφ (SPEC.md §4), by fixed
-    Gauss rules (see the module docstring)."""
+    """(F_y, F_z) of ONE damper, F = −2 R_D ∫ W(φ) (cos φ, sin φ) dφ (docs/theory/film.md (8.1)),
+    by fixed Gauss rules (see the module docstring)."""
     rule = rule or FilmRule()
     if vyd == 0.0 and vzd == 0.0:
         return 0.0, 0.0
@@ -222,14 +224,15 @@ def film_force_vec(
             eta_c, z_c = math.inf, np.zeros_like(h)
         else:
             eta_c = p["eta_C"]
-            z_c = np.minimum(-tau_c * h * h / (6.0 * eta_c * hdot), half)  # SPEC.md (3)
-        # Core, SPEC.md (1): p' = 12 η_C ḣ Z / h³ on [0, Z_C].
+            # docs/theory/film.md (5.3)
+            z_c = np.minimum(-tau_c * h * h / (6.0 * eta_c * hdot), half)
+        # Core, docs/theory/film.md (5.1): p' = 12 η_C ḣ Z / h³ on [0, Z_C].
         w = np.zeros_like(h)
         if model == "biviscous":
             z = z_c[:, None] * u[None, :]
             dp = 12.0 * eta_c * hdot[:, None] * z / h[:, None] ** 3
             w -= (z * dp * z_c[:, None] * wu[None, :]).sum(axis=1)
-        # Outer region, SPEC.md (2), Z = Z_C + (L/2 − Z_C) u².
+        # Outer region, docs/theory/film.md (5.2), Z = Z_C + (L/2 − Z_C) u².
         span = half - z_c
         out = span > 0.0
         if np.any(out):
@@ -253,7 +256,7 @@ def film_force_vec(
 
 
 # --------------------------------------------------------------------------------------------
-# Rotor equations (SPEC.md §3)
+# Rotor equations (docs/theory/rotor.md §3)
 # --------------------------------------------------------------------------------------------
 
 
@@ -272,7 +275,7 @@ class BaselineResult:
 
 
 class RotorRHS:
-    """Right-hand side of SPEC.md §3 with the journal velocity solved inside."""
+    """Right-hand side of docs/theory/rotor.md §3 with the journal velocity solved inside."""
 
     def __init__(self, psi_deg, current, model="biviscous", rule=None, p=ARTICLE_PARAMS):
         self.p = p
@@ -289,7 +292,7 @@ class RotorRHS:
         return film_force_vec(self.p, current_a, yd, zd, vyd, vzd, self.model, self.rule)
 
     def journal_velocity(self, t, x, omega):
-        """(ẏ_D, ż_D) from the journal equations of SPEC.md §3:
+        """(ẏ_D, ż_D) from the journal equations of docs/theory/rotor.md §3:
 
         b_M (ẏ_D − ẏ) + k (y_D − y) + 2 k_D y_D − ω b_M (z − z_D) = 2 F_y
         b_M (ż_D − ż) + k (z_D − z) + 2 k_D z_D + ω b_M (y − y_D) = 2 F_z + m g
@@ -326,8 +329,8 @@ class RotorRHS:
         return sol.x
 
     def __call__(self, t, x):
-        """ẋ for x = (y, z, ẏ, ż, y_D, z_D): the disc equations of SPEC.md §3 and the journal
-        velocity."""
+        """ẋ for x = (y, z, ẏ, ż, y_D, z_D): the disc equations of docs/theory/rotor.md §3 and the
+        journal velocity."""
         self.n_rhs += 1
         r = ROTOR
         m, k, b_p, b_m, e_t, g = r["m"], r["k"], r["b_P"], r["b_M"], r["e_T"], r["g"]
@@ -354,7 +357,7 @@ class RotorRHS:
 
 
 def static_state() -> np.ndarray:
-    """Static position (SPEC.md §3): y = y_D = z_D = 0, z = −m g / k, at rest."""
+    """Static position (docs/theory/rotor.md §4): y = y_D = z_D = 0, z = −m g / k, at rest."""
     return np.array([0.0, -ROTOR["m"] * ROTOR["g"] / ROTOR["k"], 0.0, 0.0, 0.0, 0.0])
 
 
@@ -370,7 +373,7 @@ def simulate(
     rule: FilmRule | None = None,
     max_step: float = np.inf,
 ) -> BaselineResult:
-    """Integrate SPEC.md §3 from t_span[0] to t_span[1] with ``solve_ivp``.
+    """Integrate docs/theory/rotor.md §3 from t_span[0] to t_span[1] with ``solve_ivp``.
 
     The kinks of the speed (t_0, t_0 + t_a) and current schedules inside t_span are integration
     break points (the integration restarts there). ``current`` is a constant (A), a pair

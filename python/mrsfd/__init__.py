@@ -73,6 +73,21 @@ _EXPORTS = {
 
 __all__ = sorted([*_EXPORTS, "__version__"])
 
+_SUBMODULES = {
+    "batch",
+    "cli",
+    "config",
+    "errors",
+    "linear",
+    "model",
+    "optimization",
+    "phase",
+    "plotting",
+    "results",
+    "schedules",
+    "simulation",
+}
+
 if TYPE_CHECKING:  # the names for type checkers and IDEs (`X as X`: re-exported)
     from mrsfd.batch import evaluate_batch as evaluate_batch
     from mrsfd.config import Config as Config
@@ -121,6 +136,8 @@ def __getattr__(name: str) -> object:
     if name == "__version__":
         globals()[name] = _version()
         return globals()[name]
+    if name in _SUBMODULES:  # `import mrsfd; mrsfd.config.article_toml()` as before
+        return importlib.import_module(f"mrsfd.{name}")
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'mrsfd' has no attribute {name!r}")

@@ -1,4 +1,5 @@
-"""Many evaluations of the objective R(T, ΔT, ψ) at once (SPEC §6), in parallel in the core.
+"""Many evaluations of the objective R(T, ΔT, ψ) at once (docs/theory/objective.md §2), in
+parallel in the core.
 
 Inside a batch a failure is a value: every point gets a ``status`` (0 ok, 1 invalid input,
 2 journal contact, 3 solver failure, 4 cancelled) and a ``message``; the points that succeeded

@@ -145,7 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="mrsfd",
         description="A rotor with magnetorheological squeeze film dampers passing its critical "
-        "speed (Jeffcott rotor, SPEC.md).",
+        "speed (Jeffcott rotor, see docs/theory/rotor.md).",
     )
     parser.add_argument("--version", action="version", version=f"mrsfd {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -191,7 +191,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     opt = commands.add_parser(
         "optimize",
-        help="the current drop (T, dT) that minimizes the peak R (SPEC 6)",
+        help="the current drop (T, dT) that minimizes the peak R (docs/theory/objective.md)",
         description="Optimize the start T and duration dT of the linear current drop "
         "(1 A -> 0 A; with --run-down the rise 0 A -> 1 A) for each unbalance phase. "
         "Default: the article's evolution method from (10.7 s, 0.4 s), edges 0.4 s, "
@@ -228,7 +228,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     ind = commands.add_parser(
         "phase-independent",
-        help="the phase-independent control (SPEC 7), demonstrated on another phase",
+        help="the phase-independent control, demonstrated on another phase "
+        "(docs/theory/phase-independent.md)",
         description="Record the reference quantities (disc y, z at the start of the "
         "acceleration, the trigger speed, dT) of the reference phase's optimum and apply them "
         "to another phase. Without --reference-psi the phases 0, 60, ..., 300 deg are optimized "
@@ -246,7 +247,8 @@ def build_parser() -> argparse.ArgumentParser:
     crit = commands.add_parser(
         "critical-speeds",
         help="the linear critical speeds with the dampers free and locked",
-        description="The linear critical speeds (SPEC 3): dampers free (springs only) and locked.",
+        description="The linear critical speeds (docs/theory/rotor.md section 7): dampers free "
+        "(springs only) and locked.",
     )
     crit.add_argument("--config", metavar="FILE", help="TOML configuration")
     crit.add_argument("--json", action="store_true", help="print one JSON object")

@@ -1,4 +1,5 @@
-"""Linear analysis of the rotor: the two critical speeds stated in the article (SPEC §3).
+"""Linear analysis of the rotor: the two critical speeds stated in the article
+(docs/theory/rotor.md §7).
 
 >>> import mrsfd
 >>> speeds = mrsfd.critical_speeds()

@@ -1,4 +1,5 @@
-"""The rotor, the damper and the MR fluid (SPEC §2), and the film force of one damper (SPEC §4).
+"""The rotor, the damper and the MR fluid (docs/theory/rotor.md §2), and the film force of one
+damper (docs/theory/film.md).
 
 The model objects are frozen dataclasses: they are checked once, when built, and never change.
 The checks are the core's (``mrsfd._core.validate_model``), so Python and Rust cannot disagree
@@ -27,7 +28,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from mrsfd import _core
-from mrsfd.errors import InvalidInputError, _as_float, _as_int, _invalid
+from mrsfd.errors import InvalidInputError, _as_float, _as_int, _invalid, _of_type
 
 __all__ = [
     "Damper",
@@ -46,7 +47,7 @@ _ARTICLE: dict[str, dict[str, Any]] = _core.default_model()
 class FilmModel(enum.Enum):
     """How the damper film acts on the journal (``damper.film_model`` in dicts and TOML)."""
 
-    #: Bilinear (biviscous) MR oil with cavitation, SPEC §4 (the article's model).
+    #: Bilinear (biviscous) MR oil with cavitation, docs/theory/film.md §4 (the article's model).
     BIVISCOUS = "biviscous"
     #: Classical Newtonian short damper: viscosity η, no yield stress.
     NEWTONIAN = "newtonian"
@@ -114,7 +115,7 @@ class _Section:
 
 @dataclass(frozen=True)
 class Rotor(_Section):
-    """The Jeffcott rotor (SPEC §2): a rigid disc on a flexible massless shaft."""
+    """The Jeffcott rotor (docs/theory/rotor.md §1): a rigid disc on a flexible massless shaft."""
 
     _section: ClassVar[str] = "rotor"
 
@@ -152,7 +153,8 @@ class Damper(_Section):
 
 @dataclass(frozen=True)
 class MrFluid(_Section):
-    """The magnetorheological oil and the coil design (SPEC §2, §4)."""
+    """The magnetorheological oil and the coil design (docs/theory/rotor.md §2,
+    docs/theory/film.md §3–§4)."""
 
     _section: ClassVar[str] = "fluid"
 
@@ -199,7 +201,7 @@ class Model:
 
     @classmethod
     def article(cls) -> Model:
-        """The rotor of the source article (SPEC §2)."""
+        """The rotor of the source article (docs/theory/rotor.md §2)."""
         return cls.from_dict(_core.default_model())
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
@@ -238,12 +240,13 @@ class Model:
 
     @property
     def material_damping_n_s_per_m(self) -> float:
-        """b_M = η_M k (SPEC §2)."""
+        """b_M = η_M k (docs/theory/rotor.md §2)."""
         return self.rotor.material_damping_time_s * self.rotor.shaft_stiffness_n_per_m
 
     @property
     def static_sag_m(self) -> float:
-        """The static disc position z = −m g / k with the journal centred (SPEC §3)."""
+        """The static disc position z = −m g / k with the journal centred
+        (docs/theory/rotor.md §4)."""
         r = self.rotor
         return -r.disc_mass_kg * r.gravity_m_per_s2 / r.shaft_stiffness_n_per_m
 
@@ -270,21 +273,20 @@ def film_force(
     arc_points: int | None = None,
     edge_points: int | None = None,
 ) -> FilmForce:
-    """The film force of one damper (SPEC §4) for a journal at ``position_m`` = (y_D, z_D) moving
-    at ``velocity_m_s`` = (ẏ_D, ż_D), with coil current ``current_a``.
+    """The film force of one damper (docs/theory/film.md §9) for a journal at ``position_m`` =
+    (y_D, z_D) moving at ``velocity_m_s`` = (ẏ_D, ż_D), with coil current ``current_a``.
 
     ``arc_points`` and ``edge_points`` set the quadrature over the yielded part of the squeezed
     half-arc and over the all-core strips at its ends, for a journal within 0.1 c of the centre
     (both grow with the eccentricity beyond it); None takes the core's defaults (40 and 8).
     """
-    model = Model() if model is None else model
-    if not isinstance(model, Model):
-        raise TypeError(f"model must be a mrsfd.Model, not {type(model).__name__}")
+    model = Model() if model is None else _of_type("model", model, Model)
     kwargs: dict[str, int] = {}
-    if arc_points is not None:
-        kwargs["arc_points"] = _as_int("arc_points", arc_points)
-    if edge_points is not None:
-        kwargs["edge_points"] = _as_int("edge_points", edge_points)
+    for name, points in (("arc_points", arc_points), ("edge_points", edge_points)):
+        if points is not None:
+            kwargs[name] = _as_int(name, points)
+            if kwargs[name] < 0:
+                raise _invalid(name, points, "a positive integer")
     out = _core.film_force(
         model.to_dict(),
         _as_float("current_a", current_a),

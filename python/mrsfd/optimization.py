@@ -1,8 +1,9 @@
-"""The optimal current drop (T, ΔT) that minimizes the peak R (SPEC §6).
+"""The optimal current drop (T, ΔT) that minimizes the peak R (docs/theory/objective.md).
 
 Three methods on the same objective R(T, ΔT) (one simulation per value):
 
-- ``"evolution"``: the article's pattern search on a rectangle (SPEC §6), in the core;
+- ``"evolution"``: the article's pattern search on a rectangle (docs/theory/objective.md §3), in
+  the core;
 - ``"nelder-mead"``: the Nelder–Mead simplex, in the core, inside the same bounds;
 - ``"direct"``: SciPy's DIRECT (``scipy.optimize.direct``), a global method over the bounds,
   calling the core one point at a time (needs scipy).
@@ -145,7 +146,8 @@ def optimize(
     psi_deg
         ψ, the unbalance phase.
     method
-        ``"evolution"`` (the article's, SPEC §6), ``"nelder-mead"`` or ``"direct"`` (SciPy).
+        ``"evolution"`` (the article's, docs/theory/objective.md §3), ``"nelder-mead"`` or
+        ``"direct"`` (SciPy).
     start, edges, accuracy
         Initial estimate, edge lengths and required accuracy (evolution; Nelder–Mead uses
         ``start`` and ``edges`` for its first simplex, ``accuracy`` as its tolerance).

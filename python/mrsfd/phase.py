@@ -1,4 +1,5 @@
-"""Every unbalance phase, and a control that does not depend on it (SPEC §6–§7).
+"""Every unbalance phase, and a control that does not depend on it (docs/theory/objective.md §7,
+docs/theory/phase-independent.md).
 
 ``optimize_phases`` runs the optimization for several ψ in parallel (the core releases the GIL).
 ``phase_independent`` is the article's procedure: record, for the reference phase, the disc
@@ -34,7 +35,7 @@ __all__ = [
     "ramp_time",
 ]
 
-#: The article's phases (SPEC §6).
+#: The article's phases (docs/theory/objective.md §7).
 ARTICLE_PHASES_DEG = (0.0, 60.0, 120.0, 180.0, 240.0, 300.0)
 
 
@@ -63,7 +64,8 @@ class PhaseSweep:
 
     @property
     def best(self) -> OptimizationResult:
-        """The phase whose optimum R is smallest (the reference case of SPEC §7)."""
+        """The phase whose optimum R is smallest (the reference case of
+        docs/theory/phase-independent.md §2)."""
         return min(self.results, key=lambda r: r.R_um)
 
 
@@ -119,7 +121,7 @@ def optimize_phases(
 
 
 def ramp_speed(speed: CosineRamp, t_s: float) -> float:
-    """ω(t) of the 1 − cos ramp (SPEC §5)."""
+    """ω(t) of the 1 − cos ramp (docs/theory/schedules.md §1)."""
     x = min(max((t_s - speed.start_s) / speed.duration_s, 0.0), 1.0)
     return speed.from_rad_s + (speed.to_rad_s - speed.from_rad_s) * (1 - math.cos(math.pi * x)) / 2
 
@@ -133,7 +135,7 @@ def ramp_time(speed: CosineRamp, omega_rad_s: float) -> float:
 
 @dataclass(frozen=True, eq=False)
 class PhaseIndependentResult:
-    """The reference quantities (SPEC §7) and both peaks."""
+    """The reference quantities (docs/theory/phase-independent.md §2) and both peaks."""
 
     reference_psi_deg: float
     #: The disc position at the start of the reference acceleration, μm.
@@ -192,7 +194,8 @@ def phase_independent(
     sweep_psi_deg: Sequence[float] = ARTICLE_PHASES_DEG,
     **kwargs: Any,
 ) -> PhaseIndependentResult:
-    """The phase-independent procedure of SPEC §7, demonstrated on ``check_psi_deg``.
+    """The phase-independent procedure of docs/theory/phase-independent.md §2, demonstrated on
+    ``check_psi_deg``.
 
     Without ``reference_psi_deg`` the phases ``sweep_psi_deg`` are optimized and the one with
     the smallest optimum R is the reference; otherwise only the reference phase is optimized.
@@ -217,7 +220,8 @@ def phase_independent(
     t0, ta = speed.start_s, speed.duration_s
     if best.T_s < t0:
         # the current would change before the acceleration: the disc is then not on its
-        # settled orbit at t0, and no speed can trigger the ramp (SPEC §7 assumes T >= t0)
+        # settled orbit at t0, and no speed can trigger the ramp
+        # (docs/theory/phase-independent.md §4: T >= t0)
         raise InvalidInputError(
             f"the reference optimum (psi = {best.psi_deg:g} deg) starts the current ramp at "
             f"T = {best.T_s:.4f} s, before the acceleration at t0 = {t0:g} s: the "

@@ -83,7 +83,8 @@ class SimulationResult:
     current_a: np.ndarray
     radial_m: np.ndarray
 
-    #: R: the maximum radial displacement of the disc in ``window_s`` (SPEC §6), and when.
+    #: R: the maximum radial displacement of the disc in ``window_s``
+    #: (docs/theory/objective.md §1), and when.
     max_radial_displacement_m: float
     time_of_max_s: float
     #: The maximum over the whole run (a later peak cannot hide), and when.
@@ -107,7 +108,7 @@ class SimulationResult:
     rhs_evaluations: int
     film_force_evaluations: int
     jacobian_evaluations: int
-    #: Newton iterations of the implicit journal-velocity equation (SPEC §3).
+    #: Newton iterations of the implicit journal-velocity equation (docs/theory/rotor.md §5).
     journal_newton_iterations: int
     periodic_iterations: int
     wall_time_s: float

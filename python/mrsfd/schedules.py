@@ -1,4 +1,5 @@
-"""Speed and current schedules (SPEC §5): what the rotor speed ω(t) and the coil current I(t) do.
+"""Speed and current schedules (docs/theory/schedules.md): what the rotor speed ω(t) and the
+coil current I(t) do.
 
 Each schedule is a frozen dataclass checked by the core when built (``_core.validate_speed``,
 ``_core.validate_current``), with ``to_dict()`` giving the dict the core and the TOML use
@@ -35,7 +36,7 @@ __all__ = [
     "speed_from_dict",
 ]
 
-# SPEC §2: ω_1, ω_2, t_0, t_a.
+# docs/theory/rotor.md §2: ω_1, ω_2, t_0, t_a.
 _ARTICLE_SLOW_RAD_S = 150.0
 _ARTICLE_FAST_RAD_S = 250.0
 _ARTICLE_START_S = 10.2
@@ -104,7 +105,8 @@ class ConstantSpeed(SpeedSchedule):
 
 @dataclass(frozen=True)
 class CosineRamp(SpeedSchedule):
-    """The article's 1 − cos acceleration (SPEC §5), or its mirror when to_rad_s < from_rad_s.
+    """The article's 1 − cos acceleration (docs/theory/schedules.md §1), or its mirror when
+    to_rad_s < from_rad_s.
 
     ω = ω_1 until t_0, then ω_1 + (ω_2 − ω_1)(1 − cos(π (t − t_0)/t_a))/2 for t_a, then ω_2.
     """
@@ -121,7 +123,7 @@ class CosineRamp(SpeedSchedule):
 
     @classmethod
     def article_run_up(cls) -> CosineRamp:
-        """150 → 250 rad/s from 10.2 s over 1.0 s (SPEC §2)."""
+        """150 → 250 rad/s from 10.2 s over 1.0 s (docs/theory/schedules.md §1)."""
         return cls(
             _ARTICLE_SLOW_RAD_S,
             _ARTICLE_FAST_RAD_S,
@@ -131,7 +133,8 @@ class CosineRamp(SpeedSchedule):
 
     @classmethod
     def article_run_down(cls) -> CosineRamp:
-        """The mirror deceleration 250 → 150 rad/s, same t_0 and t_a (SPEC §5)."""
+        """The mirror deceleration 250 → 150 rad/s, same t_0 and t_a
+        (docs/theory/schedules.md §2)."""
         return cls.article_run_up().mirrored()
 
     def mirrored(self) -> CosineRamp:
@@ -166,7 +169,8 @@ class ConstantCurrent(CurrentSchedule):
 
 @dataclass(frozen=True)
 class LinearCurrentRamp(CurrentSchedule):
-    """I = from_a until start_s, linear to to_a over duration_s, then to_a (SPEC §5).
+    """I = from_a until start_s, linear to to_a over duration_s, then to_a
+    (docs/theory/schedules.md §3).
 
     duration_s = 0 is a sudden switch at start_s.
     """

@@ -1,8 +1,9 @@
-"""``simulate``: one run of the rotor through its schedules (SPEC §3–§5), and its options.
+"""``simulate``: one run of the rotor through its schedules (docs/theory/integration.md), and its
+options.
 
 >>> import mrsfd
 >>> result = mrsfd.simulate()                      # the article: ψ = 240°, 1 A, run-up
->>> print(f"R = {result.max_radial_displacement * 1e6:.0f} μm")  # SPEC §8: 453 (article)
+>>> print(f"R = {result.max_radial_displacement * 1e6:.0f} μm")  # article: 453 (docs/validation.md)
 R = 45... μm
 """
 
@@ -175,7 +176,7 @@ def simulate(
     record: bool = True,
     max_steps: int | None = None,
 ) -> SimulationResult:
-    """Run the rotor through its speed and current schedules (SPEC §3–§5).
+    """Run the rotor through its speed and current schedules (docs/theory/integration.md).
 
     Parameters
     ----------
@@ -197,7 +198,7 @@ def simulate(
         (for the article's run-up, t_0 = 10.2 s).
     window_s
         The window [a, b] in which R, the maximum radial displacement, is taken; None is the
-        speed ramp interval [t_0, t_0 + t_a] (SPEC §6).
+        speed ramp interval [t_0, t_0 + t_a] (docs/theory/objective.md §1).
     rtol, atol, method, arc_points, edge_points, max_steps
         Integrator tolerances and method, film quadrature, step budget; None is the core's default.
     record

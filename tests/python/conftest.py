@@ -32,5 +32,5 @@ def short_result() -> mrsfd.SimulationResult:
 
 @pytest.fixture(scope="session")
 def article_result() -> mrsfd.SimulationResult:
-    """The article's case of SPEC §8: ψ = 240°, constant 1 A, run-up to 13 s."""
+    """The article's case of docs/validation.md §1: ψ = 240°, constant 1 A, run-up to 13 s."""
     return mrsfd.simulate()

@@ -57,7 +57,8 @@ def assert_one_line_error(proc: subprocess.CompletedProcess[str], code: int) -> 
 
 
 def test_simulate_json_keys_in_a_subprocess():
-    """The article's case (SPEC §8) through ``python -m mrsfd``: one JSON object on stdout."""
+    """The article's case (docs/validation.md §1) through ``python -m mrsfd``: one JSON object
+    on stdout."""
     proc = run("simulate", "--json")
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
@@ -252,7 +253,8 @@ def test_run_down_needs_a_cosine_ramp(tmp_path):
 
 
 def test_a_failed_run_exits_1_with_one_line(tmp_path):
-    """Contact (SPEC §4: h ≤ 0): a huge unbalance on soft free dampers drives the journal out."""
+    """Contact (docs/theory/film.md §1: h ≤ 0): a huge unbalance on soft free dampers drives the
+    journal out."""
     path = tmp_path / "contact.toml"
     path.write_text(
         '[rotor]\nunbalance_eccentricity_m = 0.01\n[damper]\nfilm_model = "none"\n'

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import mrsfd
 import pytest
 from mrsfd import _core
@@ -14,7 +17,8 @@ except ModuleNotFoundError:  # Python 3.10
 
 
 def test_article_toml_is_the_article():
-    """article.toml (SPEC §2, §5) holds exactly the core's default model and the article's run."""
+    """article.toml (docs/theory/rotor.md §2, docs/theory/schedules.md §1) holds exactly the
+    core's default model and the article's run."""
     config = load_config(ARTICLE_PATH)
     assert config == Config.article()
     assert config.model.to_dict() == _core.default_model()
@@ -25,10 +29,17 @@ def test_article_toml_is_the_article():
     assert config.options.initial is mrsfd.Initial.PERIODIC
 
 
-def test_article_toml_is_commented_with_symbols_and_spec_references():
+def test_article_toml_is_commented_with_symbols_and_docs_references():
     text = article_toml()
-    for needle in ("SPEC", "eta_C", "k_D", "omega_1", "t_0", "psi"):
+    for needle in ("eta_C", "k_D", "omega_1", "t_0", "psi"):
         assert needle in text
+    # The comments cite the documentation pages (what `mrsfd config show` prints), which exist.
+    pages = set(re.findall(r"docs/[\w/-]+\.md", text))
+    for page in ("rotor", "film", "schedules", "integration"):
+        assert f"docs/theory/{page}.md" in pages
+    root = Path(__file__).resolve().parents[2]
+    for page in pages:
+        assert (root / page).is_file(), page
 
 
 def test_round_trip_of_a_custom_configuration(tmp_path):
@@ -81,7 +92,7 @@ def test_unknown_section():
 
 def test_negative_mass_names_the_field_and_range():
     message = _error("[rotor]\ndisc_mass_kg = -250.0\n")
-    assert "rotor.disc_mass_kg" in message and "-250" in message and "> 0" in message
+    assert "rotor.disc_mass_kg" in message and "-250" in message and "1e-3 to 1e7 kg" in message
 
 
 def test_core_viscosity_not_above_viscosity():
@@ -91,7 +102,7 @@ def test_core_viscosity_not_above_viscosity():
 
 def test_wrong_type_names_the_field_and_the_range():
     message = _error('[rotor]\ndisc_mass_kg = "250"\n')
-    assert "rotor.disc_mass_kg" in message and "string" in message and "> 0" in message
+    assert "rotor.disc_mass_kg" in message and "string" in message and "1e-3 to 1e7 kg" in message
     assert "damper.film_model" in _error("[damper]\nfilm_model = 1\n")
     assert "damper.film_model" in _error('[damper]\nfilm_model = "honey"\n')
     assert "rotor.gravity_m_per_s2" in _error("[rotor]\ngravity_m_per_s2 = true\n")

@@ -1,4 +1,5 @@
-"""The model objects: the article's data (SPEC §2), validation by the core, value semantics."""
+"""The model objects: the article's data (docs/theory/rotor.md §2), validation by the core,
+value semantics."""
 
 from __future__ import annotations
 
@@ -33,7 +34,7 @@ def test_article_values_are_spec_section_2():
     assert (f.viscosity_pa_s, f.core_viscosity_pa_s) == (0.1, 3000.0)
     assert (f.yield_stress_coefficient_pa, f.yield_stress_exponent) == (20.0e3, 1.1)
     assert (f.relative_permeability, f.damper_design_parameter) == (5.0, 60.0)
-    # b_M = η_M k = 390 N s/m (SPEC §2); static sag −m g / k (SPEC §3).
+    # b_M = η_M k = 390 N s/m (docs/theory/rotor.md §2); static sag −m g / k (§4).
     assert m.material_damping_n_s_per_m == pytest.approx(390.0)
     assert m.static_sag_m == pytest.approx(-250.0 * 9.81 / 13.0e6)
 

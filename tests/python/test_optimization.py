@@ -1,4 +1,5 @@
-"""The optimization of the current drop (SPEC §6): the article's evolution method on its rotor."""
+"""The optimization of the current drop (docs/theory/objective.md): the article's evolution
+method on its rotor."""
 
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ def test_the_search_from_the_articles_start_converges(evolution):
     assert evolution.termination == "converged"
     assert evolution.method == "evolution"
     assert evolution.psi_deg == 240.0
-    # SPEC §8: the optimum lies near T ≈ 10.5 s, ΔT ≈ 0.6 s
+    # docs/validation.md §10: the optimum lies near T ≈ 10.5 s, ΔT ≈ 0.6 s
     assert evolution.T_s == pytest.approx(10.5, abs=0.05)
     assert evolution.dT_s == pytest.approx(0.6, abs=0.05)
     # the final edges are below the accuracy; the uncertainty is half of them

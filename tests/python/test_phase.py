@@ -1,4 +1,5 @@
-"""Phase sweeps and the phase-independent control (SPEC §6–§7)."""
+"""Phase sweeps and the phase-independent control (docs/theory/objective.md §7,
+docs/theory/phase-independent.md)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from mrsfd.phase import ramp_speed, ramp_time
 
 def test_the_ramp_formula_and_its_inverse():
     speed = mrsfd.CosineRamp.article_run_up()
-    # SPEC §5: the rotor passes 195 rad/s at 10.67 s
+    # docs/theory/schedules.md §1: the rotor passes 195 rad/s at 10.67 s
     assert ramp_speed(speed, 10.67) == pytest.approx(195.0, abs=0.5)
     for t in (10.25, 10.5, 10.9):
         assert ramp_time(speed, ramp_speed(speed, t)) == pytest.approx(t, abs=1e-12)
@@ -83,7 +84,8 @@ def test_an_empty_sweep_is_refused():
 
 
 def test_without_a_reference_the_best_phase_of_the_sweep_is_used():
-    """The whole procedure of SPEC §7 (a six-phase sweep, about 15–20 s)."""
+    """The whole procedure of docs/theory/phase-independent.md §2 (a six-phase sweep, about
+    15–20 s)."""
     result = mrsfd.phase_independent(check_psi_deg=90.0)
     assert result.sweep is not None and len(result.sweep.results) == 6
     assert result.reference_psi_deg == result.sweep.best.psi_deg

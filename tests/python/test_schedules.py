@@ -1,4 +1,5 @@
-"""Speed and current schedules (SPEC §5): constructors, the article's curves, validation."""
+"""Speed and current schedules (docs/theory/schedules.md): constructors, the article's curves,
+validation."""
 
 from __future__ import annotations
 

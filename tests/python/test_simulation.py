@@ -1,4 +1,5 @@
-"""simulate and its result: shapes, units, consistency, the published figure (SPEC §8)."""
+"""simulate and its result: shapes, units, consistency, the published figure
+(docs/validation.md §1)."""
 
 from __future__ import annotations
 
@@ -43,9 +44,10 @@ def test_result_units_and_consistency(short_result, short_options):
     assert r.t_s[0] == pytest.approx(10.2) and r.t_s[-1] == pytest.approx(short_options["t_end_s"])
     assert r.window_s == pytest.approx(short_options["window_s"])
     np.testing.assert_allclose(r.radial_m, np.hypot(r.y_m, r.z_m), rtol=1e-12)
-    # Metres, not micrometres: the article's orbit is a few hundred μm (SPEC §8).
+    # Metres, not micrometres: the article's orbit is a few hundred μm (docs/validation.md §1).
     assert 1e-5 < r.radial_m.max() < 1e-3
-    # ω follows the 1 − cos ramp (SPEC §5); the current is the default constant 1 A.
+    # ω follows the 1 − cos ramp (docs/theory/schedules.md §1); the current is the default
+    # constant 1 A.
     t = r.t_s
     expected = 150.0 + 100.0 * (1.0 - np.cos(np.pi * np.clip(t - 10.2, 0.0, 1.0))) / 2.0
     np.testing.assert_allclose(r.omega_rad_s, expected, rtol=1e-9)
@@ -187,13 +189,14 @@ def test_arguments_must_have_their_types():
 
 
 def test_article_constant_current_peak_spec_section_8(article_result):
-    """SPEC §8: ψ = 240°, constant 1 A, run-up: R = 453 μm (the article), within 1 %."""
+    """docs/validation.md §1: ψ = 240°, constant 1 A, run-up: R = 453 μm (the article), within
+    1 %."""
     assert article_result.max_radial_displacement_m * 1e6 == pytest.approx(453.0, rel=0.01)
     assert article_result.window_s == pytest.approx((10.2, 11.2))
 
 
 def test_critical_speeds_spec_section_3():
-    """SPEC §3: 169.4 rad/s with the dampers free, 228.0 rad/s locked."""
+    """docs/theory/rotor.md §7: 169.4 rad/s with the dampers free, 228.0 rad/s locked."""
     speeds = mrsfd.critical_speeds()
     assert speeds.free_rad_s == pytest.approx(169.4, abs=0.05)
     assert speeds.locked_rad_s == pytest.approx(228.0, abs=0.05)
@@ -203,7 +206,8 @@ def test_critical_speeds_spec_section_3():
 
 
 def test_film_force_wrapper():
-    """SPEC §4: the force opposes the journal velocity; the Jacobian matches differences."""
+    """docs/theory/film.md §9: the force opposes the journal velocity; the Jacobian matches
+    differences."""
     position, velocity = (2e-4, -1e-4), (0.02, 0.01)
     f = mrsfd.film_force(current_a=0.5, position_m=position, velocity_m_s=velocity)
     assert isinstance(f.force_n, tuple) and len(f.force_n) == 2
@@ -246,7 +250,8 @@ def test_film_force_wrapper():
 
 
 def test_film_force_newtonian_limit():
-    """SPEC §4: with I = 0 the film is the Newtonian short damper, whatever the film model."""
+    """docs/theory/film.md §7: with I = 0 the film is the Newtonian short damper, whatever the
+    film model."""
     position, velocity = (3e-4, 1e-4), (-0.01, 0.03)
     mr = mrsfd.film_force(current_a=0.0, position_m=position, velocity_m_s=velocity)
     newtonian = mrsfd.film_force(

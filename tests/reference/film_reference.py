@@ -1,14 +1,14 @@
-"""Brute-force reference for the film force of one MR squeeze film damper (SPEC.md §4).
+"""Brute-force reference for the film force of one MR squeeze film damper (docs/theory/film.md).
 
 This module is an *oracle* for the tests of the fast Rust implementation. It is written to be
-independent of it and literal to SPEC.md, not fast:
+independent of it and literal to docs/theory/film.md, not fast:
 
 * the pressure gradient p'(Z) outside the core is found, at every axial point, by a bracketing
-  root finder (``brentq``) applied to the once-integrated Reynolds equation (2) exactly as
-  SPEC.md writes it (no reduction to a cubic, no closed-form axial integral);
+  root finder (``brentq``) applied to the once-integrated Reynolds equation (5.2) exactly as
+  docs/theory/film.md §5 writes it (no reduction to a cubic, no closed-form axial integral);
 * the axial load per unit circumferential length, W(φ) = ∫₀^{L/2} p dZ, uses the identity
-  ∫₀^{L/2} p dZ = −∫₀^{L/2} Z p' dZ stated in SPEC.md §4 (it is p(L/2) = 0 plus an integration by
-  parts) and adaptive ``quad``, split at the core border Z_C of (3);
+  ∫₀^{L/2} p dZ = −∫₀^{L/2} Z p' dZ of docs/theory/film.md (6.1) (it is p(L/2) = 0 plus an
+  integration by parts) and adaptive ``quad``, split at the core border Z_C of (5.3);
 * the circumferential integrals of the force use adaptive ``quad`` over the exact squeezed arc
   |φ − φ_v| < π/2, split at the angles where Z_C = L_D/2 (where W(φ) has a kink).
 
@@ -40,7 +40,7 @@ from scipy.optimize import brentq
 
 MODELS = ("newtonian", "bingham", "biviscous")
 
-#: Article parameters (SPEC.md §2), SI units. R_D = D/2.
+#: Article parameters (docs/theory/rotor.md §2), SI units. R_D = D/2.
 ARTICLE_PARAMS: dict[str, float] = {
     "R_D": 0.075,
     "L_D": 0.05,
@@ -64,22 +64,22 @@ _QUAD_LIMIT = 500
 
 
 # --------------------------------------------------------------------------------------------
-# Local film quantities (SPEC.md §4)
+# Local film quantities (docs/theory/film.md §1–§5)
 # --------------------------------------------------------------------------------------------
 
 
 def film_thickness(p: dict, yd: float, zd: float, phi: float) -> float:
-    """h = c − y_D cos φ − z_D sin φ (SPEC.md §4)."""
+    """h = c − y_D cos φ − z_D sin φ (docs/theory/film.md §1)."""
     return p["c"] - yd * math.cos(phi) - zd * math.sin(phi)
 
 
 def film_thickness_rate(vyd: float, vzd: float, phi: float) -> float:
-    """ḣ = −ẏ_D cos φ − ż_D sin φ (SPEC.md §4)."""
+    """ḣ = −ẏ_D cos φ − ż_D sin φ (docs/theory/film.md §1)."""
     return -vyd * math.cos(phi) - vzd * math.sin(phi)
 
 
 def yield_stress(p: dict, current_a: float, h: float) -> float:
-    """τ_y = k_y B^(n_y) with B = k_B μ_0 μ_MR I / h (SPEC.md §4)."""
+    """τ_y = k_y B^(n_y) with B = k_B μ_0 μ_MR I / h (docs/theory/film.md §3)."""
     b = p["k_B"] * p["mu_0"] * p["mu_MR"] * current_a / h
     if b == 0.0:
         return 0.0
@@ -87,23 +87,26 @@ def yield_stress(p: dict, current_a: float, h: float) -> float:
 
 
 def knee_stress(p: dict, tau_y: float) -> float:
-    """τ_C = τ_y η_C / (η_C − η): continuity of the biviscous flow curve (SPEC.md §4)."""
+    """τ_C = τ_y η_C / (η_C − η): continuity of the biviscous flow curve
+    (docs/theory/film.md §4)."""
     return tau_y * p["eta_C"] / (p["eta_C"] - p["eta"])
 
 
 def core_border(p: dict, tau_c: float, h: float, hdot: float) -> float:
-    """Z_C = −τ_C h² / (6 η_C ḣ), SPEC.md (3). Only meaningful for ḣ < 0."""
+    """Z_C = −τ_C h² / (6 η_C ḣ), docs/theory/film.md (5.3). Only meaningful for ḣ < 0."""
     return -tau_c * h * h / (6.0 * p["eta_C"] * hdot)
 
 
 def integrated_reynolds_outer(
     dp: float, h: float, tau_y: float, tau_c: float, eta: float, eta_c: float
 ) -> float:
-    """Left-hand side of SPEC.md (2) after one integration in Z (no constant, by symmetry):
+    """Left-hand side of docs/theory/film.md (5.2) after one integration in Z (no constant, by
+    symmetry):
 
         (h³ p' + 3 h² τ_y + 8 τ_C³/p'² − 12 τ_y τ_C²/p'²)/η − 8 τ_C³/(η_C p'²)
 
-    written term by term as in SPEC.md. ``eta_c = math.inf`` gives the Bingham limit.
+    written term by term as in docs/theory/film.md (5.2). ``eta_c = math.inf`` gives the Bingham
+    limit.
     """
     dp2 = dp * dp
     bracket = h**3 * dp + 3.0 * h * h * tau_y + 8.0 * tau_c**3 / dp2 - 12.0 * tau_y * tau_c**2 / dp2
@@ -114,9 +117,9 @@ def integrated_reynolds_outer(
 def dpdz_outer(
     p: dict, h: float, hdot: float, z: float, tau_y: float, tau_c: float, eta_c: float
 ) -> float:
-    """p'(Z) for Z > Z_C: the root below p'_C = −2 τ_C / h (SPEC.md (4)) of
+    """p'(Z) for Z > Z_C: the root below p'_C = −2 τ_C / h (docs/theory/film.md (5.3)) of
 
-        integrated_reynolds_outer(p') = 12 ḣ Z        (SPEC.md (2), integrated once)
+        integrated_reynolds_outer(p') = 12 ḣ Z        (docs/theory/film.md (5.2), integrated once)
 
     found with ``brentq``. On (−∞, p'_C] the left-hand side is increasing and concave, so the
     bracket [lo, p'_C] with a sign change contains exactly one root.
@@ -158,7 +161,7 @@ def _quad_outer_region(fun, z0: float, z1: float, epsrel: float) -> float:
     """∫_{z0}^{z1} fun(Z) dZ with Z = z0 + (z1 − z0) u², u ∈ [0, 1].
 
     Just beyond the core border (Z_C, or 0 in the Bingham limit) p' − p'_C grows like
-    √(Z − z0), because the left-hand side of (2) is nearly flat at p'_C (exactly flat for
+    √(Z − z0), because the left-hand side of (5.2) is nearly flat at p'_C (exactly flat for
     Bingham). The substitution makes the integrand smooth in u, so quad converges quickly.
     """
     span = z1 - z0
@@ -180,12 +183,12 @@ def axial_load(
     model: str = "biviscous",
     epsrel_z: float = FINE["epsrel_z"],
 ) -> float:
-    """W(φ) = ∫₀^{L/2} p dZ (SPEC.md §4), zero where ḣ ≥ 0 (cavitation).
+    """W(φ) = ∫₀^{L/2} p dZ (docs/theory/film.md (6.1)), zero where ḣ ≥ 0 (cavitation).
 
     newtonian: p' = 12 η ḣ Z / h³ everywhere (τ_y = 0).
-    biviscous: (1) for Z ≤ Z_C, i.e. p' = 12 η_C ḣ Z / h³; (2) beyond Z_C (root finder).
-    bingham:   η_C → ∞, τ_C = τ_y, Z_C → 0: (2) with η_C = ∞ for all Z > 0.
-    With τ_y = 0 (I = 0) both MR models reduce to the Newtonian one (SPEC.md §4).
+    biviscous: (5.1) for Z ≤ Z_C, i.e. p' = 12 η_C ḣ Z / h³; (5.2) beyond Z_C (root finder).
+    bingham:   η_C → ∞, τ_C = τ_y, Z_C → 0: (5.2) with η_C = ∞ for all Z > 0.
+    With τ_y = 0 (I = 0) both MR models reduce to the Newtonian one (docs/theory/film.md §7).
     """
     if model not in MODELS:
         raise ValueError(f"unknown film model {model!r}; expected one of {MODELS}")
@@ -217,7 +220,7 @@ def axial_load(
     z_c = core_border(p, tau_c, h, hdot)
 
     def core_integrand(z: float) -> float:
-        return -z * (12.0 * eta_c * hdot * z / h**3)  # SPEC.md (1) integrated once
+        return -z * (12.0 * eta_c * hdot * z / h**3)  # docs/theory/film.md (5.1) integrated once
 
     def outer_integrand(z: float) -> float:
         return -z * dpdz_outer(p, h, hdot, z, tau_y, tau_c, eta_c)
@@ -235,7 +238,7 @@ def axial_load(
 
 
 def squeezed_arc(vyd: float, vzd: float) -> tuple[float, float, float]:
-    """(φ_v, start, end) of the squeezed half circle |φ − φ_v| < π/2 (SPEC.md §4)."""
+    """(φ_v, start, end) of the squeezed half circle |φ − φ_v| < π/2 (docs/theory/film.md §2)."""
     phi_v = math.atan2(vzd, vyd)
     return phi_v, phi_v - 0.5 * math.pi, phi_v + 0.5 * math.pi
 
@@ -288,14 +291,15 @@ def film_force(
     epsrel_phi: float = FINE["epsrel_phi"],
     epsrel_z: float = FINE["epsrel_z"],
 ) -> tuple[float, float]:
-    """(F_y, F_z) of ONE damper on the journal (SPEC.md §4):
+    """(F_y, F_z) of ONE damper on the journal (docs/theory/film.md (9.1)):
 
         F_y = −2 R_D ∫ W(φ) cos φ dφ,   F_z = −2 R_D ∫ W(φ) sin φ dφ
 
     over the squeezed arc only (W = 0 where ḣ ≥ 0), with W(φ) = ∫₀^{L/2} p dZ.
 
-    ``p`` holds the SPEC.md §2 damper parameters (see ``ARTICLE_PARAMS``), ``current_a`` the coil
-    current I in A, (yd, zd) the journal centre in m and (vyd, vzd) its velocity in m/s.
+    ``p`` holds the docs/theory/rotor.md §2 damper parameters (see ``ARTICLE_PARAMS``),
+    ``current_a`` the coil current I in A, (yd, zd) the journal centre in m and (vyd, vzd) its
+    velocity in m/s.
     ``model`` is "newtonian", "bingham" or "biviscous".
     """
     if model not in MODELS:
@@ -330,7 +334,7 @@ def film_force_with_error(
 
     The estimate is |F_fine − F_coarse| / |F_fine| (pessimistic: it is the error of the coarse
     level), floored by the round-off of the model: 1e-14 for a Newtonian film, 1e-12 when the
-    MR equation (2) is used. Near the knee p'_C the terms of (2) cancel to a fraction η/η_C of
+    MR equation (5.2) is used. Near the knee p'_C the terms of (5.2) cancel to a fraction η/η_C of
     their size; compared with a 30-digit mpmath evaluation, W(φ) is good to about 1e-15
     relative at most angles and to a few 1e-12 at worst, right next to a kink angle.
     """
@@ -343,7 +347,7 @@ def film_force_with_error(
 
 
 # --------------------------------------------------------------------------------------------
-# Closed form used to check this code itself (not from SPEC.md)
+# Closed form used to check this code itself (the classical π film, docs/theory/film.md §7)
 # --------------------------------------------------------------------------------------------
 
 

@@ -1,7 +1,8 @@
 """Checks of the brute-force film-force reference itself (tests/reference/film_reference.py).
 
-These test the oracle, not the Rust code: a closed form that does not come from SPEC.md (the
-classical π-film short damper on a centred circular orbit), properties stated in SPEC.md §4
+These test the oracle, not the Rust code: a closed form that does not come from the MR model
+(the classical π-film short damper on a centred circular orbit, docs/theory/film.md §7),
+properties stated in docs/theory/film.md §9
 (dissipation, rotation invariance, continuity at the core border Z_C), the reductions of the MR
 models, and an independent circumferential quadrature.
 """
@@ -31,7 +32,7 @@ def _rotate(x: float, y: float, angle: float) -> tuple[float, float]:
     return ca * x - sa * y, sa * x + ca * y
 
 
-# ---- closed form (independent of SPEC.md) ---------------------------------------------------
+# ---- closed form (independent of the MR model, docs/theory/film.md §7) ------------------------
 
 
 @pytest.mark.parametrize(("eps", "omega"), [(0.2, 100.0), (0.5, 200.0), (0.8, 150.0)])
@@ -52,7 +53,7 @@ def test_centred_newtonian_damping_coefficient():
     assert abs(fz) < 1e-12 * abs(fy)
 
 
-# ---- properties (SPEC.md §4) ----------------------------------------------------------------
+# ---- properties (docs/theory/film.md §9) -----------------------------------------------------
 
 
 def _random_states(seed: int, n: int):
@@ -105,7 +106,8 @@ def test_biviscous_rotation_invariance():
 
 
 def test_pressure_gradient_continuous_at_core_border():
-    # SPEC.md (3)-(4): at Z_C the core solution (1) reaches p'_C and (2) starts from it.
+    # docs/theory/film.md (5.3): at Z_C the core solution (5.1) reaches p'_C and (5.2) starts
+    # from it.
     h, hdot = 0.8e-3, -0.02
     tau_y = fr.yield_stress(P, 0.5, h)
     tau_c = fr.knee_stress(P, tau_y)
@@ -131,7 +133,7 @@ def test_outer_root_satisfies_integrated_reynolds(model):
 
 
 def test_axial_identity_against_direct_pressure():
-    # ∫ p dZ with p(Z) = −∫_Z^{L/2} p' (SPEC.md §4: p(L/2) = 0) equals −∫ Z p' dZ.
+    # ∫ p dZ with p(Z) = −∫_Z^{L/2} p' (docs/theory/film.md §6: p(L/2) = 0) equals −∫ Z p' dZ.
     from scipy.integrate import quad
 
     yd, zd, vy, vz, current, phi = 0.2 * C, 0.0, 0.01, 0.0, 0.2, 0.3
@@ -178,7 +180,7 @@ def test_biviscous_close_to_bingham():
 
 
 def test_squeezed_arc_only():
-    # W = 0 on the cavitated half (ḣ ≥ 0), W > 0 on the squeezed one (SPEC.md §4).
+    # W = 0 on the cavitated half (ḣ ≥ 0), W > 0 on the squeezed one (docs/theory/film.md §2).
     vy, vz = -0.01, 0.02
     phi_v, _, _ = fr.squeezed_arc(vy, vz)
     for model in fr.MODELS:

@@ -1,4 +1,4 @@
-//! Equations of motion of the Jeffcott rotor on two MR dampers (SPEC §3).
+//! Equations of motion of the Jeffcott rotor on two MR dampers (docs/theory/rotor.md §3, §5).
 //!
 //! State x = (y, z, ẏ, ż, y_D, z_D). The journal is massless, so its velocity
 //! w = (ẏ_D, ż_D) is not a state: the two journal equations are solved for it
@@ -143,7 +143,8 @@ impl Rotordynamics {
         [0.0, -self.weight / self.shaft_stiffness, 0.0, 0.0, 0.0, 0.0]
     }
 
-    /// Journal velocity w solving the journal equations of SPEC §3, starting from `guess`.
+    /// Journal velocity w solving the journal equations (docs/theory/rotor.md §5), starting
+    /// from `guess`.
     pub fn journal_velocity(
         &self,
         x: &[f64; 6],
@@ -350,7 +351,7 @@ impl Rotordynamics {
         Ok(jac)
     }
 
-    /// dx/dt and the journal velocity w for state x (SPEC §3 disc equations).
+    /// dx/dt and the journal velocity w for state x (docs/theory/rotor.md §3 disc equations).
     pub fn derivative(
         &self,
         x: &[f64; 6],

@@ -27,7 +27,8 @@ pub enum MrsfdError {
         clearance_m: f64,
     },
 
-    /// The journal-velocity equation (SPEC §3, last two equations) had no converged solution.
+    /// The journal-velocity equation (docs/theory/rotor.md §3, last two equations; §5) had no
+    /// converged solution.
     #[error("journal velocity did not converge at t = {time_s:.6} s after {iterations} Newton iterations (residual {residual:.3e} N)")]
     JournalVelocity {
         time_s: f64,
@@ -104,6 +105,20 @@ pub fn non_negative(field: &str, value: f64) -> Result<()> {
         Ok(())
     } else {
         Err(MrsfdError::invalid(field, value, "a finite number ≥ 0"))
+    }
+}
+
+/// Check that `lo ≤ value ≤ hi` (so finite), in `unit`: the range of values a field can
+/// take and still describe a machine (docs/theory/rotor.md §2 lists them).
+pub fn within(field: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
+    if value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(MrsfdError::invalid(
+            field,
+            value,
+            &format!("{lo:e} to {hi:e} {unit}").replace("e0 ", " "),
+        ))
     }
 }
 

@@ -1,9 +1,10 @@
-//! Film force of one MR squeeze film damper (SPEC §4): short damper, cavitated,
+//! Film force of one MR squeeze film damper (docs/theory/film.md): short damper, cavitated,
 //! biviscous oil whose knee stress follows the local magnetic field.
 //!
-//! The axial problem is solved in closed form. Write ζ = Z/κ with
+//! The axial problem is solved in closed form (docs/theory/film.md §6; the equation
+//! numbers are that page's). Write ζ = Z/κ with
 //! κ = τ_C h² / (12 η q), q = −ḣ > 0, and u = −p' h / (2 τ_C) (u = 1 on the core
-//! border, eq. (4)). Then eq. (1) is u = ζ/(2ε) and eq. (2), integrated once,
+//! border, eq. (5.3)). Then eq. (5.1) is u = ζ/(2ε) and eq. (5.2), integrated once,
 //! becomes ζ = g(u) = 2u − 3β + β/u² with ε = η/η_C, β = 1 − ε. The load per unit
 //! arc, W = ∫₀^{L/2} p dZ = −∫ Z p' dZ, is then a function of the single number
 //! A = L/(2κ) = 6 η q L / (τ_C h²):
@@ -117,7 +118,7 @@ const SERIES_TERMS: usize = 40;
 /// forms, whose cancellation then costs at most two digits.
 const SERIES_LIMIT: f64 = 0.35;
 
-/// The bilinear oil of SPEC §4, ε = η/η_C.
+/// The bilinear oil of docs/theory/film.md §4, ε = η/η_C.
 #[derive(Debug, Clone)]
 pub struct Biviscous {
     pub epsilon: f64,
@@ -563,7 +564,7 @@ impl Film {
         self.clearance
     }
 
-    /// Knee shear stress τ_C at film thickness h and current I (SPEC §4).
+    /// Knee shear stress τ_C at film thickness h and current I (docs/theory/film.md §4).
     pub fn knee_stress(&self, current: f64, h: f64) -> f64 {
         let tau_y = self.yield_scale * (current.abs() / h).powf(self.yield_exponent);
         match &self.law {
@@ -598,8 +599,15 @@ impl Film {
 
     /// Force of one damper on the journal at `position` (y_D, z_D) moving at `velocity`.
     pub fn force(&self, current: f64, position: [f64; 2], velocity: [f64; 2]) -> Result<FilmForce> {
+        if !position.iter().chain(&velocity).all(|v| v.is_finite()) {
+            return Err(MrsfdError::invalid(
+                "journal state",
+                format!("position {position:?} m, velocity {velocity:?} m/s"),
+                "finite numbers",
+            ));
+        }
         let radius = position[0].hypot(position[1]);
-        if radius >= self.clearance || radius.is_nan() {
+        if radius >= self.clearance {
             return Err(MrsfdError::Contact {
                 time_s: f64::NAN,
                 y_d_m: position[0],
@@ -609,14 +617,27 @@ impl Film {
             });
         }
         let tau_c0 = self.knee_stress(current, 1.0);
-        match &self.law {
+        let f = match &self.law {
             FlowLawKind::Biviscous(_) | FlowLawKind::Bingham(_) if tau_c0 == 0.0 => {
                 self.arc_force(&Newtonian, 0.0, position, velocity)
             }
             FlowLawKind::Newtonian(l) => self.arc_force(l, 0.0, position, velocity),
             FlowLawKind::Biviscous(l) => self.arc_force(l, tau_c0, position, velocity),
             FlowLawKind::Bingham(l) => self.arc_force(l, tau_c0, position, velocity),
+        }?;
+        // A state so extreme that the force overflows (a run blowing up, a wild input) is an
+        // error the caller can act on (the integrator shortens its step), never a NaN.
+        let finite = f.force.iter().all(|v| v.is_finite())
+            && f.jacobian.iter().flatten().all(|v| v.is_finite())
+            && f.position_jacobian.iter().flatten().all(|v| v.is_finite());
+        if !finite {
+            return Err(MrsfdError::invalid(
+                "journal state",
+                format!("position {position:?} m, velocity {velocity:?} m/s, current {current} A"),
+                "a state whose film force is finite",
+            ));
         }
+        Ok(f)
     }
 
     /// Linearization at zero journal velocity, used only to start the journal solve:

@@ -1,5 +1,5 @@
 //! mrsfd-core: a Jeffcott rotor on two magnetorheological squeeze film dampers
-//! passing its critical speed (see SPEC.md). Pure Rust, no Python.
+//! passing its critical speed (see docs/index.md). Pure Rust, no Python.
 
 pub mod cancel;
 pub mod dynamics;

@@ -1,4 +1,4 @@
-//! Linear critical speeds of SPEC §3.
+//! Linear critical speeds of docs/theory/rotor.md §7.
 
 use crate::error::Result;
 use crate::model::Model;

@@ -1,14 +1,14 @@
-//! The rotor, damper and MR fluid data of SPEC §2, validated once when built.
+//! The rotor, damper and MR fluid data of docs/theory/rotor.md §2, validated once when built.
 //!
 //! Field names carry their SI unit; the same names are the configuration keys
 //! (`[rotor] disc_mass_kg = 250.0`), so an error can name the field a user wrote.
 
-use crate::error::{finite, non_negative, positive, MrsfdError, Result};
+use crate::error::{within, MrsfdError, Result};
 
 /// Vacuum permeability μ_0 (H/m).
 pub const VACUUM_PERMEABILITY: f64 = 4.0e-7 * std::f64::consts::PI;
 
-/// The Jeffcott rotor (SPEC §2).
+/// The Jeffcott rotor (docs/theory/rotor.md §1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rotor {
     pub disc_mass_kg: f64,
@@ -24,7 +24,7 @@ pub struct Rotor {
 /// How the damper film acts on the journal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FilmModel {
-    /// Bilinear (biviscous) MR oil with cavitation, SPEC §4.
+    /// Bilinear (biviscous) MR oil with cavitation, docs/theory/film.md §4.
     Biviscous,
     /// Classical Newtonian short damper (viscosity η, no yield stress).
     Newtonian,
@@ -73,7 +73,8 @@ pub struct Damper {
     pub film_model: FilmModel,
 }
 
-/// The magnetorheological oil and the coil design (SPEC §2, §4).
+/// The magnetorheological oil and the coil design (docs/theory/rotor.md §2,
+/// docs/theory/film.md §3–§4).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MrFluid {
     /// η, outside a magnetic field.
@@ -98,7 +99,7 @@ pub struct Model {
 }
 
 impl Model {
-    /// The rotor of the source article (SPEC §2).
+    /// The rotor of the source article (docs/theory/rotor.md §2).
     pub fn article() -> Self {
         Model {
             rotor: Rotor {
@@ -127,28 +128,61 @@ impl Model {
         }
     }
 
-    /// Validate every field; the error names the first bad one and its allowed range.
+    /// Validate every field; the error names the first bad one and its allowed range. The
+    /// ranges hold every rotor this model can describe, with decades to spare (a 1 g disc to a
+    /// 10 000 t one, 0.1 μm to metres of clearance); beyond them a value is a typo or a unit
+    /// slip, and the film formulas (h⁻³, B^n_y) would overflow.
     pub fn validate(&self) -> Result<()> {
         let r = &self.rotor;
-        positive("rotor.disc_mass_kg", r.disc_mass_kg)?;
-        positive("rotor.shaft_stiffness_n_per_m", r.shaft_stiffness_n_per_m)?;
-        positive(
+        within("rotor.disc_mass_kg", r.disc_mass_kg, 1e-3, 1e7, "kg")?;
+        within(
+            "rotor.shaft_stiffness_n_per_m",
+            r.shaft_stiffness_n_per_m,
+            1.0,
+            1e12,
+            "N/m",
+        )?;
+        within(
             "rotor.cage_spring_stiffness_n_per_m",
             r.cage_spring_stiffness_n_per_m,
+            1.0,
+            1e12,
+            "N/m",
         )?;
-        non_negative(
+        within(
             "rotor.external_damping_n_s_per_m",
             r.external_damping_n_s_per_m,
+            0.0,
+            1e9,
+            "N s/m",
         )?;
         // b_M > 0 keeps the journal equation solvable when the film carries no load.
-        positive("rotor.material_damping_time_s", r.material_damping_time_s)?;
-        non_negative("rotor.unbalance_eccentricity_m", r.unbalance_eccentricity_m)?;
-        finite("rotor.gravity_m_per_s2", r.gravity_m_per_s2)?;
+        within(
+            "rotor.material_damping_time_s",
+            r.material_damping_time_s,
+            1e-12,
+            1.0,
+            "s",
+        )?;
+        within(
+            "rotor.unbalance_eccentricity_m",
+            r.unbalance_eccentricity_m,
+            0.0,
+            1.0,
+            "m",
+        )?;
+        within(
+            "rotor.gravity_m_per_s2",
+            r.gravity_m_per_s2,
+            -1e3,
+            1e3,
+            "m/s²",
+        )?;
 
         let d = &self.damper;
-        positive("damper.gap_diameter_m", d.gap_diameter_m)?;
-        positive("damper.length_m", d.length_m)?;
-        positive("damper.clearance_m", d.clearance_m)?;
+        within("damper.gap_diameter_m", d.gap_diameter_m, 1e-4, 10.0, "m")?;
+        within("damper.length_m", d.length_m, 1e-5, 10.0, "m")?;
+        within("damper.clearance_m", d.clearance_m, 1e-7, 1.0, "m")?;
         if d.clearance_m >= 0.5 * d.gap_diameter_m {
             return Err(MrsfdError::invalid(
                 "damper.clearance_m",
@@ -158,8 +192,14 @@ impl Model {
         }
 
         let f = &self.fluid;
-        positive("fluid.viscosity_pa_s", f.viscosity_pa_s)?;
-        positive("fluid.core_viscosity_pa_s", f.core_viscosity_pa_s)?;
+        within("fluid.viscosity_pa_s", f.viscosity_pa_s, 1e-6, 1e4, "Pa s")?;
+        within(
+            "fluid.core_viscosity_pa_s",
+            f.core_viscosity_pa_s,
+            1e-6,
+            1e9,
+            "Pa s",
+        )?;
         if f.core_viscosity_pa_s <= f.viscosity_pa_s {
             return Err(MrsfdError::invalid(
                 "fluid.core_viscosity_pa_s",
@@ -167,13 +207,34 @@ impl Model {
                 &format!("greater than fluid.viscosity_pa_s = {}", f.viscosity_pa_s),
             ));
         }
-        non_negative(
+        within(
             "fluid.yield_stress_coefficient_pa",
             f.yield_stress_coefficient_pa,
+            0.0,
+            1e8,
+            "Pa",
         )?;
-        positive("fluid.yield_stress_exponent", f.yield_stress_exponent)?;
-        positive("fluid.relative_permeability", f.relative_permeability)?;
-        non_negative("fluid.damper_design_parameter", f.damper_design_parameter)?;
+        within(
+            "fluid.yield_stress_exponent",
+            f.yield_stress_exponent,
+            0.1,
+            4.0,
+            "",
+        )?;
+        within(
+            "fluid.relative_permeability",
+            f.relative_permeability,
+            1e-2,
+            1e4,
+            "",
+        )?;
+        within(
+            "fluid.damper_design_parameter",
+            f.damper_design_parameter,
+            0.0,
+            1e4,
+            "",
+        )?;
         Ok(())
     }
 
@@ -182,7 +243,7 @@ impl Model {
         self.rotor.material_damping_time_s * self.rotor.shaft_stiffness_n_per_m
     }
 
-    /// Static disc sag with the journal centred by the spring preload (SPEC §3).
+    /// Static disc sag with the journal centred by the spring preload (docs/theory/rotor.md §4).
     pub fn static_disc_sag(&self) -> f64 {
         -self.rotor.disc_mass_kg * self.rotor.gravity_m_per_s2 / self.rotor.shaft_stiffness_n_per_m
     }

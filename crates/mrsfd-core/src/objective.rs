@@ -1,4 +1,4 @@
-//! The implicit objective R(T, ΔT) (SPEC §6) and batch evaluation of many
+//! The implicit objective R(T, ΔT) (docs/theory/objective.md §1, §2) and batch evaluation of many
 //! (T, ΔT, ψ) points in parallel. Inside a batch a failure is a value: every
 //! point gets a status, and the points that succeeded are never lost.
 

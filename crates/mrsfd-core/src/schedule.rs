@@ -1,11 +1,11 @@
-//! Speed and current schedules (SPEC §5).
+//! Speed and current schedules (docs/theory/schedules.md).
 //!
 //! Each schedule compiles to smooth pieces. Piece starts are the kinks and jumps
 //! the integrator must stop at; within one integration segment the schedule is
 //! evaluated with the formula of that segment's piece, so a jump at the end of a
 //! segment is never seen early (one-sided limits, as diffrax's `jump_ts`).
 
-use crate::error::{finite, non_negative, positive, MrsfdError, Result};
+use crate::error::{finite, non_negative, positive, within, MrsfdError, Result};
 use std::f64::consts::PI;
 
 /// Rotor speed ω(t), rad/s.
@@ -71,17 +71,20 @@ impl SpeedSchedule {
 
     pub fn validate(&self) -> Result<()> {
         match self {
-            SpeedSchedule::Constant { speed_rad_s } => positive("speed.speed_rad_s", *speed_rad_s),
+            SpeedSchedule::Constant { speed_rad_s } => {
+                speed_in_range("speed.speed_rad_s", *speed_rad_s)
+            }
             SpeedSchedule::CosineRamp {
                 from_rad_s,
                 to_rad_s,
                 start_s,
                 duration_s,
             } => {
-                positive("speed.from_rad_s", *from_rad_s)?;
-                positive("speed.to_rad_s", *to_rad_s)?;
-                finite("speed.start_s", *start_s)?;
-                positive("speed.duration_s", *duration_s)
+                speed_in_range("speed.from_rad_s", *from_rad_s)?;
+                speed_in_range("speed.to_rad_s", *to_rad_s)?;
+                time_in_range("speed.start_s", *start_s)?;
+                positive("speed.duration_s", *duration_s)?;
+                time_in_range("speed.duration_s", *duration_s)
             }
             SpeedSchedule::Table {
                 time_s,
@@ -89,7 +92,7 @@ impl SpeedSchedule {
             } => {
                 validate_table("speed", time_s, "speed_rad_s", speed_rad_s)?;
                 for &w in speed_rad_s {
-                    positive("speed.speed_rad_s", w)?;
+                    speed_in_range("speed.speed_rad_s", w)?;
                 }
                 Ok(())
             }
@@ -183,7 +186,7 @@ impl CurrentSchedule {
     pub fn validate(&self) -> Result<()> {
         match self {
             CurrentSchedule::Constant { current_a } => {
-                non_negative("current.current_a", *current_a)
+                current_in_range("current.current_a", *current_a)
             }
             CurrentSchedule::LinearRamp {
                 from_a,
@@ -191,15 +194,16 @@ impl CurrentSchedule {
                 start_s,
                 duration_s,
             } => {
-                non_negative("current.from_a", *from_a)?;
-                non_negative("current.to_a", *to_a)?;
-                finite("current.start_s", *start_s)?;
-                non_negative("current.duration_s", *duration_s)
+                current_in_range("current.from_a", *from_a)?;
+                current_in_range("current.to_a", *to_a)?;
+                time_in_range("current.start_s", *start_s)?;
+                non_negative("current.duration_s", *duration_s)?;
+                time_in_range("current.duration_s", *duration_s)
             }
             CurrentSchedule::Table { time_s, current_a } => {
                 validate_table("current", time_s, "current_a", current_a)?;
                 for &i in current_a {
-                    non_negative("current.current_a", i)?;
+                    current_in_range("current.current_a", i)?;
                 }
                 Ok(())
             }
@@ -252,6 +256,20 @@ impl CurrentSchedule {
     }
 }
 
+/// Speeds up to 1e5 rad/s (about a million rpm); currents up to 1 kA; times within 10⁷ s
+/// (four months) of t = 0, where a time step of 1 μs is still 10⁷ ulps of t.
+pub fn speed_in_range(field: &str, value: f64) -> Result<()> {
+    within(field, value, 1e-3, 1e5, "rad/s")
+}
+
+pub fn current_in_range(field: &str, value: f64) -> Result<()> {
+    within(field, value, 0.0, 1e3, "A")
+}
+
+pub fn time_in_range(field: &str, value: f64) -> Result<()> {
+    within(field, value, -1e7, 1e7, "s")
+}
+
 fn validate_table(section: &str, time: &[f64], value_name: &str, values: &[f64]) -> Result<()> {
     if time.len() < 2 {
         return Err(MrsfdError::invalid(
@@ -268,7 +286,7 @@ fn validate_table(section: &str, time: &[f64], value_name: &str, values: &[f64])
         ));
     }
     for (i, &t) in time.iter().enumerate() {
-        finite(&format!("{section}.time_s[{i}]"), t)?;
+        time_in_range(&format!("{section}.time_s[{i}]"), t)?;
         finite(&format!("{section}.{value_name}[{i}]"), values[i])?;
         if i > 0 && t <= time[i - 1] {
             return Err(MrsfdError::invalid(
@@ -347,7 +365,8 @@ impl SpeedPiece {
                     acceleration: slope,
                 }
             }
-            // SPEC §5: ω = ω₁ + Δω (1 − cos(π s/t_a))/2; ϑ integrates it exactly.
+            // docs/theory/schedules.md §1: ω = ω₁ + Δω (1 − cos(π s/t_a))/2; ϑ integrates it
+            // exactly.
             SpeedPieceKind::Cosine {
                 t0,
                 ta,

@@ -1,6 +1,6 @@
 //! One run: settled orbit (or rest), segments between schedule breakpoints,
 //! and the objective R = max √(y² + z²) over the window, located on the dense
-//! output between steps (SPEC §6).
+//! output between steps (docs/theory/integration.md §6).
 
 use crate::cancel::Cancel;
 use crate::dynamics::{Counters, Rotordynamics};
@@ -554,8 +554,9 @@ pub fn simulate(
 
 /// The first time ≥ `after_s` at which the disc, on its settled orbit under the constant
 /// speed and current in force at `after_s`, passes closest to `point` (y, z), and that
-/// distance (SPEC §7, step (i): start the acceleration when the disc passes the recorded
-/// position). The crossing is located on the dense output, not at a sample.
+/// distance (docs/theory/phase-independent.md §3, step (i): start the acceleration when the
+/// disc passes the recorded position). The crossing is located on the dense output, not at a
+/// sample.
 pub fn passage_time(
     model: &Model,
     speed: &SpeedSchedule,

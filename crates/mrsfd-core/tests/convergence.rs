@@ -1,5 +1,6 @@
 //! Tier 3, convergence: halving the tolerance and doubling the film quadrature must not
-//! move R by 0.05 μm (the objective surface near the optimum is a few μm flat, SPEC §8);
+//! move R by 0.05 μm (the objective surface near the optimum is a few μm flat,
+//! docs/theory/integration.md §8);
 //! and integration from rest, run long enough, converges to the shooting orbit.
 
 use mrsfd_core::*;

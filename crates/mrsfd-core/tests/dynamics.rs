@@ -43,7 +43,8 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
 
     /// The safeguarded Newton converges from a cold start (w = 0) wherever the journal is,
-    /// sticking or sliding, and the journal equations of SPEC §3 hold at its answer.
+    /// sticking or sliding, and the journal equations of docs/theory/rotor.md §3 hold at its
+    /// answer.
     #[test]
     fn journal_velocity_solves_the_journal_equations((x, drive) in rotor_state()) {
         let dyn_ = dynamics(FilmModel::Biviscous);

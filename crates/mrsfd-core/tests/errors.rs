@@ -306,25 +306,35 @@ fn breakpoints_within_rounding_merge() {
 }
 
 /// A breakpoint far before the speed changes is a named error, never a silent run start at
-/// −1e9 s (where the time step is below the resolution of t).
+/// −1e9 s (where the time step is below the resolution of t): beyond ±1e7 s it is out of range,
+/// and one more than 100 s ahead of the speed change would start the run there.
 #[test]
 fn a_breakpoint_far_in_the_past_is_named() {
-    let drop = CurrentSchedule::LinearRamp {
+    let drop_at = |start_s: f64| CurrentSchedule::LinearRamp {
         from_a: 1.0,
         to_a: 0.0,
-        start_s: -1e9,
+        start_s,
         duration_s: 0.6,
     };
-    let msg = err_of(
-        &Model::article(),
-        &SpeedSchedule::article_run_up(),
-        &drop,
-        &SimulationOptions::default(),
-    );
+    let msg = |start_s: f64| {
+        err_of(
+            &Model::article(),
+            &SpeedSchedule::article_run_up(),
+            &drop_at(start_s),
+            &SimulationOptions::default(),
+        )
+    };
+    let far = msg(-1e9);
     assert!(
-        msg.contains("current.start_s") && msg.contains("start_time_s"),
-        "{msg}"
+        far.contains("current.start_s") && far.contains("-1e7 to 1e7 s"),
+        "{far}"
     );
+    let early = msg(-1000.0);
+    assert!(
+        early.contains("current.start_s") && early.contains("start_time_s"),
+        "{early}"
+    );
+    let drop = drop_at(-1000.0);
     // Said explicitly, the run starts on the settled orbit under the current in force then.
     let o = SimulationOptions {
         record: false,

@@ -1,4 +1,4 @@
-//! Tier 1, closed forms of the film force (SPEC §4).
+//! Tier 1, closed forms of the film force (docs/theory/film.md §7).
 
 use mrsfd_core::{Film, FilmModel, FilmQuadrature, Model};
 

@@ -1,4 +1,4 @@
-//! Tier 2, properties of the film force (SPEC §4 "facts that help").
+//! Tier 2, properties of the film force (docs/theory/film.md §9).
 
 use mrsfd_core::film::{Biviscous, FlowLaw};
 use mrsfd_core::{Film, FilmModel, FilmQuadrature, Model};

@@ -1,5 +1,6 @@
 //! Tier 1: agreement with an independent brute-force film force (root search of
-//! SPEC (2) as written + adaptive quadrature in Z and φ, `tests/reference/film_reference.py`;
+//! docs/theory/film.md (5.2) as written + adaptive quadrature in Z and φ,
+//! `tests/reference/film_reference.py`;
 //! regenerate `tests/data/film_force_reference.json` with `python tests/reference/film_reference.py`).
 
 use mrsfd_core::{Film, FilmModel, FilmQuadrature, Model};

@@ -1,6 +1,6 @@
-//! The optimizer framework and the evolution method (SPEC §6) on objectives whose minimum is
-//! known: the move/halve rule by hand, convergence, the cache, budget, cancel, failures, bounds
-//! and determinism across thread counts. Nelder–Mead is checked the same way.
+//! The optimizer framework and the evolution method (docs/theory/objective.md §3) on objectives
+//! whose minimum is known: the move/halve rule by hand, convergence, the cache, budget, cancel,
+//! failures, bounds and determinism across thread counts. Nelder–Mead is checked the same way.
 
 use mrsfd_core::optimize::{
     Bounds, Evaluation, EvolutionIteration, EvolutionMethod, EvolutionOptions, EvolutionStep,

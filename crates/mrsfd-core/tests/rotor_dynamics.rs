@@ -1,5 +1,6 @@
 //! Tiers 1 and 4 for the rotor: linear critical speeds, the speed profile, Lewis's
-//! run-up asymptote, and the article's published values (SPEC §3, §5, §8).
+//! run-up asymptote, and the article's published values
+//! (docs/validation.md §1, §2, §5).
 
 use mrsfd_core::linear::critical_speeds;
 use mrsfd_core::schedule::speed_at;
@@ -21,7 +22,7 @@ fn options() -> SimulationOptions {
     }
 }
 
-/// SPEC §3: 169.4 rad/s with the dampers free, 228.0 rad/s with them locked.
+/// docs/theory/rotor.md §7: 169.4 rad/s with the dampers free, 228.0 rad/s with them locked.
 #[test]
 fn linear_critical_speeds_match_the_article() {
     let c = critical_speeds(&Model::article()).unwrap();
@@ -29,7 +30,8 @@ fn linear_critical_speeds_match_the_article() {
     assert!((c.locked_rad_s - 228.0).abs() < 0.05, "{}", c.locked_rad_s);
 }
 
-/// SPEC §5: the rotor passes 195 rad/s at 10.67 s; the angle integrates the speed.
+/// docs/theory/schedules.md §1: the rotor passes 195 rad/s at 10.67 s; the angle integrates
+/// the speed.
 #[test]
 fn run_up_profile_passes_195_rad_s_at_10_67_s() {
     let pieces = SpeedSchedule::article_run_up().pieces();
@@ -102,7 +104,8 @@ fn undamped_run_up_peaks_at_the_lewis_asymptote() {
     }
 }
 
-/// SPEC §8: ψ = 240°, constant 1 A: 453 μm (article), 454 μm (independent implementation).
+/// docs/validation.md §1: ψ = 240°, constant 1 A: 453 μm (article), 454 μm (independent
+/// implementation).
 #[test]
 fn article_constant_one_amp_peaks_at_453_um() {
     let sim = run(
@@ -115,7 +118,8 @@ fn article_constant_one_amp_peaks_at_453_um() {
     assert!((r / 453.0 - 1.0).abs() < 0.01, "R = {r} um");
 }
 
-/// SPEC §8: constant 0 A gives about 1120 μm in an independent implementation of §3–§5
+/// docs/validation.md §1: constant 0 A gives about 1120 μm in an independent implementation
+/// of the same equations
 /// (the article's 864 μm is not reproduced by the model that reproduces its other results).
 #[test]
 fn article_constant_zero_amp_peaks_near_1120_um() {
@@ -129,8 +133,8 @@ fn article_constant_zero_amp_peaks_near_1120_um() {
     assert!((r / 1120.0 - 1.0).abs() < 0.01, "R = {r} um");
 }
 
-/// SPEC §8: the optimized linear drop (T ≈ 10.5 s, ΔT ≈ 0.6 s) is about 40 % below the
-/// sudden switch-off at 10.67 s.
+/// docs/validation.md §1: the optimized linear drop (T ≈ 10.5 s, ΔT ≈ 0.6 s) is about 40 %
+/// below the sudden switch-off at 10.67 s.
 #[test]
 fn linear_drop_is_about_40_percent_below_sudden_switch_off() {
     let drop = |t: f64, dt: f64| CurrentSchedule::LinearRamp {

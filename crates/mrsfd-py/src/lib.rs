@@ -89,7 +89,7 @@ fn film_force<'py>(
         ] {
             mrsfd_core::error::finite(name, v).map_err(to_py)?;
         }
-        mrsfd_core::error::non_negative("current_a", current_a).map_err(to_py)?;
+        mrsfd_core::schedule::current_in_range("current_a", current_a).map_err(to_py)?;
         let base = FilmQuadrature::default();
         let quadrature = FilmQuadrature {
             arc_points: arc_points.unwrap_or(base.arc_points),

@@ -1,10 +1,10 @@
-//! The article's evolution method (SPEC §6): a pattern search on a hypercube.
+//! The article's evolution method (docs/theory/objective.md §3): a pattern search on a hypercube.
 //!
 //! Each iteration evaluates the centre and the 2ⁿ corners (centre ± half an edge in each
 //! variable). A best corner becomes the next centre with the same edges; a best centre halves
 //! the edges about itself. The search stops when the centre is best and every edge is shorter
-//! than the accuracy (strictly: `edge < accuracy` for all variables, SPEC's "shorter than"); the
-//! optimum is then reported ± half the final edges.
+//! than the accuracy (strictly: `edge < accuracy` for all variables, the "shorter than" of
+//! docs/theory/objective.md §3); the optimum is then reported ± half the final edges.
 //!
 //! Ties: the centre wins a tie with any corner; among corners the first in corner order wins.
 //! Corner order: corner `j` (0 ≤ j < 2ⁿ) takes `+½ edge` in variable `i` if bit `i` of `j` is
@@ -19,7 +19,7 @@
 use super::{check_start, check_start_edges, Evaluation, Evaluator, Solver, Step, Termination};
 use crate::error::{positive, MrsfdError, Result};
 
-/// Options of the evolution method (SPEC §6).
+/// Options of the evolution method (docs/theory/objective.md §3).
 #[derive(Debug, Clone, PartialEq)]
 pub struct EvolutionOptions {
     /// Initial centre, one value per variable.

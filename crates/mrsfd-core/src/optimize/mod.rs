@@ -1,7 +1,7 @@
-//! Optimizers for an expensive objective (SPEC §6), shaped like argmin's: a [`Solver`] with
-//! `init` / `next_iter` / `terminate`, run by an [`Executor`] that evaluates each batch of
-//! independent points in parallel, caches repeated points, counts evaluations, keeps the best
-//! point, records every iteration and stops cleanly on a budget or a cancel flag.
+//! Optimizers for an expensive objective (docs/theory/objective.md), shaped like argmin's: a
+//! [`Solver`] with `init` / `next_iter` / `terminate`, run by an [`Executor`] that evaluates
+//! each batch of independent points in parallel, caches repeated points, counts evaluations,
+//! keeps the best point, records every iteration and stops cleanly on a budget or a cancel flag.
 //!
 //! Nothing here knows about rotors: the objective is any [`Objective`].
 //!
@@ -187,7 +187,7 @@ pub trait Solver {
     fn terminate(&self) -> Option<Termination>;
 
     /// Per-variable ± uncertainty of the current best point, if the method has one (the
-    /// evolution method reports half its final edges, SPEC §6).
+    /// evolution method reports half its final edges, docs/theory/objective.md §3).
     fn uncertainty(&self) -> Option<Vec<f64>> {
         None
     }

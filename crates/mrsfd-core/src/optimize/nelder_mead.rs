@@ -1,4 +1,5 @@
-//! Nelder–Mead, plain and deterministic, as a reference against the evolution method (SPEC §6).
+//! Nelder–Mead, plain and deterministic, as a reference against the evolution method
+//! (docs/theory/objective.md §5).
 //!
 //! Standard coefficients (reflection 1, expansion 2, contraction ½, shrink ½) and the tie rules of
 //! Lagarias et al. (1998): vertices are kept sorted by value with a stable sort, so a new vertex

@@ -1,0 +1,405 @@
+"""A fuzz and property suite over the Python API (issue 8): whatever the input, a call returns
+finite numbers or raises a documented ``MrsfdError`` (never ``InternalError``, never another
+exception type), and a result never carries a NaN.
+
+Hypothesis generates the inputs: models and schedules near the article's and far from it
+(NaN, infinities, negative, huge, strings, booleans), options, batch arrays, optimizer settings,
+mutated TOML files and command lines. Every run is kept short (a window of at most 0.1 s after
+the settled orbit, a step budget), so the suite costs seconds. ``make test`` runs
+``MRSFD_FUZZ_EXAMPLES`` examples per property (default 100); for a long run::
+
+    MRSFD_FUZZ_EXAMPLES=2000 python -m pytest -q tests/python/test_fuzz.py
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+
+import mrsfd
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+from mrsfd.cli import main
+
+EXAMPLES = int(os.environ.get("MRSFD_FUZZ_EXAMPLES", "100"))
+fuzz = settings(
+    max_examples=EXAMPLES,
+    deadline=None,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+
+#: The errors a caller may get; InternalError (a bug) is deliberately not among them.
+DOCUMENTED = (
+    mrsfd.InvalidInputError,
+    mrsfd.ContactError,
+    mrsfd.SolverError,
+)
+
+
+def _is_documented(error: BaseException) -> bool:
+    return isinstance(error, DOCUMENTED) and not isinstance(error, mrsfd.InternalError)
+
+
+# Values: mostly plausible, sometimes anything.
+
+wild = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0.0, -1.0, 1e300, -1e-300, 5e-324, 1e17]),
+    st.integers(-(10**20), 10**20),
+    st.booleans(),
+    st.text(max_size=4),
+    st.none(),
+)
+
+
+def near(value: float, decades: float = 0.5) -> st.SearchStrategy:
+    """``value`` scaled by a log-uniform factor within ± ``decades``."""
+    return st.floats(-decades, decades).map(lambda e: value * 10.0**e)
+
+
+def mostly(plausible: st.SearchStrategy) -> st.SearchStrategy:
+    """``plausible`` three times in four, any wild value otherwise."""
+    return st.one_of(plausible, plausible, plausible, wild)
+
+
+@st.composite
+def models(draw) -> dict:
+    """The article's model with every field scaled, and (one time in three) one field wild."""
+    data = mrsfd.Model.article().to_dict()
+    for section in data.values():
+        for key, value in section.items():
+            if isinstance(value, float):
+                section[key] = draw(near(value))
+    data["damper"]["film_model"] = draw(
+        st.sampled_from(["biviscous", "biviscous", "newtonian", "none", "rigid", "bingham"])
+    )
+    if draw(st.integers(0, 2)) == 0:
+        section = draw(st.sampled_from(sorted(data)))
+        key = draw(st.sampled_from(sorted(data[section])))
+        data[section][key] = draw(st.one_of(wild, st.sampled_from(["bogus", 3])))
+    return data
+
+
+def _build_model(data: dict):
+    return mrsfd.Model.from_dict(data)
+
+
+def lazily(kind, **fields) -> st.SearchStrategy:
+    """(kind, arguments): built inside the test, where a refused value is an outcome."""
+    return st.tuples(st.just(kind), st.fixed_dictionaries(fields))
+
+
+def build(spec):
+    kind, arguments = spec
+    return kind(**arguments)
+
+
+currents = st.one_of(
+    lazily(mrsfd.ConstantCurrent, current_a=near(1.0)),
+    lazily(
+        mrsfd.LinearCurrentRamp,
+        from_a=near(1.0),
+        to_a=st.one_of(st.just(0.0), near(0.5)),
+        start_s=mostly(st.floats(9.0, 10.4)),
+        duration_s=mostly(st.floats(0.0, 0.5)),
+    ),
+    st.integers(2, 5).flatmap(
+        lambda n: lazily(
+            mrsfd.TabulatedCurrent,
+            time_s=st.lists(st.floats(10.0, 10.4), min_size=n, max_size=n, unique=True).map(sorted),
+            current_a=st.lists(mostly(st.floats(0.0, 1.5)), min_size=n, max_size=n),
+        )
+    ),
+    lazily(
+        mrsfd.TabulatedCurrent,
+        time_s=st.lists(st.floats(10.0, 10.4), max_size=4),
+        current_a=st.lists(st.floats(0.0, 1.5), max_size=4),
+    ),
+)
+
+speeds = st.one_of(
+    lazily(mrsfd.ConstantSpeed, speed_rad_s=near(200.0)),
+    lazily(
+        mrsfd.CosineRamp,
+        from_rad_s=near(150.0),
+        to_rad_s=near(250.0),
+        start_s=mostly(st.just(10.2)),
+        duration_s=st.one_of(st.just(1.0), near(1.0)),
+    ),
+)
+
+
+def _call(make):
+    """Build inputs and run; a documented error is a fine outcome, any other is a failure."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", mrsfd.MrsfdWarning)
+            result = make()
+    except BaseException as error:  # noqa: BLE001 - classifying is the point
+        assert _is_documented(error), f"{type(error).__name__}: {error}"
+        event(type(error).__name__)  # --hypothesis-show-statistics tells the outcomes apart
+        return None
+    event("result")
+    return result
+
+
+# The properties.
+
+
+@fuzz
+@given(model=models(), current=currents, speed=speeds, psi=near(240.0), span=st.floats(1e-3, 0.1))
+def test_simulate_gives_finite_numbers_or_a_documented_error(model, current, speed, psi, span):
+    def run():
+        return mrsfd.simulate(
+            _build_model(model),
+            speed=build(speed),
+            current=build(current),
+            unbalance_phase_deg=psi,
+            start_time_s=10.2,
+            t_end_s=10.2 + span,
+            window_s=(10.2, 10.2 + span),
+            max_steps=20_000,
+            record=True,
+        )
+
+    result = _call(run)
+    if result is not None:
+        for value in (
+            result.max_radial_displacement_m,
+            result.time_of_max_s,
+            result.max_radial_displacement_run_m,
+            result.min_film_thickness_m,
+        ):
+            assert math.isfinite(value)
+        assert np.isfinite(result.radial_m).all()
+        assert result.min_film_thickness_m > 0.0 or "none" in str(model["damper"])
+
+
+options_fields = st.fixed_dictionaries(
+    {},
+    optional={
+        "unbalance_phase_deg": mostly(st.floats(-1e6, 1e6)),
+        "t_end_s": mostly(st.floats(10.2, 10.4)),
+        "initial": st.sampled_from(["periodic", "rest", "bogus", 1]),
+        "start_time_s": mostly(st.one_of(st.none(), st.floats(9.0, 10.3))),
+        "window_s": mostly(st.one_of(st.none(), st.just((10.2, 10.3)), st.tuples(wild, wild))),
+        "rtol": mostly(st.one_of(st.none(), st.floats(1e-10, 1e-4))),
+        "atol": mostly(st.one_of(st.none(), st.floats(1e-13, 1e-8))),
+        "method": st.sampled_from([None, "bdf", "esdirk34", "tr_bdf2", "tsit45", "rk4", 0]),
+        "arc_points": mostly(st.one_of(st.none(), st.integers(-3, 120))),
+        "edge_points": mostly(st.one_of(st.none(), st.integers(-3, 40))),
+        "record": mostly(st.booleans()),
+    },
+)
+
+
+@fuzz
+@given(fields=options_fields)
+def test_options_are_checked_by_name(fields):
+    def run():
+        # A rest start runs from 0 s: keep it short by a constant speed and an early end.
+        speed = mrsfd.ConstantSpeed(150.0) if fields.get("initial") == "rest" else None
+        if fields.get("initial") == "rest":
+            fields["t_end_s"] = 0.05
+            fields.pop("window_s", None)
+            fields.pop("start_time_s", None)
+        return mrsfd.simulate(speed=speed, max_steps=20_000, **fields)
+
+    result = _call(run)
+    if result is not None:
+        assert math.isfinite(result.max_radial_displacement_m)
+
+
+arrays = st.one_of(
+    st.lists(mostly(st.floats(10.1, 10.35)), min_size=0, max_size=4),
+    st.lists(st.floats(10.1, 10.35), min_size=1, max_size=4),
+    st.lists(st.floats(10.1, 10.35), min_size=1, max_size=4),
+    wild,
+    st.just("10.5"),
+)
+
+
+@fuzz
+@given(
+    start=arrays,
+    duration=arrays,
+    psi=mostly(st.floats(0.0, 360.0)),
+    run_to_end=mostly(st.booleans()),
+)
+def test_a_batch_returns_a_status_per_point_or_a_documented_error(start, duration, psi, run_to_end):
+    options = mrsfd.SimulationOptions(t_end_s=10.35, window_s=(10.2, 10.35), record=False)
+
+    def run():
+        return mrsfd.evaluate_batch(
+            start_s=start,
+            duration_s=duration,
+            unbalance_phase_deg=psi,
+            options=options,
+            run_to_end=run_to_end,
+        )
+
+    table = _call(run)
+    if table is not None:
+        assert set(table["status"]) <= {0, 1, 2, 3}
+        ok = table[table["status"] == 0]
+        assert np.isfinite(ok[["R_um", "time_of_max_s", "R_run_um", "min_film_thickness_um"]]).all(
+            axis=None
+        )
+        assert (table.loc[table["status"] != 0, "message"] != "").all()
+
+
+@fuzz
+@given(
+    start=mostly(st.tuples(st.floats(10.1, 10.3), st.floats(0.0, 0.2))),
+    edges=mostly(st.tuples(st.floats(0.01, 0.2), st.floats(0.01, 0.2))),
+    accuracy=mostly(st.floats(0.005, 0.2)),
+    budget=mostly(st.integers(-1, 6)),
+    psi=near(240.0),
+    method=st.sampled_from(["evolution", "nelder-mead", "bogus"]),
+)
+def test_optimize_gives_a_finite_optimum_or_a_documented_error(
+    start, edges, accuracy, budget, psi, method
+):
+    options = mrsfd.SimulationOptions(t_end_s=10.3, window_s=(10.2, 10.3), record=False)
+
+    def run():
+        return mrsfd.optimize(
+            psi_deg=psi,
+            method=method,
+            start=start,
+            edges=edges,
+            accuracy=accuracy,
+            max_evaluations=budget,
+            options=options,
+        )
+
+    result = _call(run)
+    if result is not None:
+        assert math.isfinite(result.R_um) and math.isfinite(result.T_s)
+        assert 0 < result.evaluations <= budget
+
+
+@fuzz
+@given(
+    current=mostly(st.floats(0.0, 2.0)),
+    position=mostly(st.tuples(st.floats(-1.2e-3, 1.2e-3), st.floats(-1.2e-3, 1.2e-3))),
+    velocity=mostly(st.tuples(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0))),
+)
+def test_the_film_force_is_finite_or_a_documented_error(current, position, velocity):
+    force = _call(
+        lambda: mrsfd.film_force(current_a=current, position_m=position, velocity_m_s=velocity)
+    )
+    if force is not None:
+        assert all(math.isfinite(f) for f in force.force_n)
+        assert np.isfinite(force.jacobian_n_s_per_m).all()
+
+
+@fuzz
+@given(
+    model=models(),
+    current=st.floats(0.0, 2.0),
+    radius=st.floats(0.0, 0.999),
+    angle=st.floats(0.0, 2 * math.pi),
+    speed=st.floats(-3.0, 3.0),
+    direction=st.floats(0.0, 2 * math.pi),
+)
+def test_the_film_force_of_any_valid_model_dissipates(
+    model, current, radius, angle, speed, direction
+):
+    def run():
+        m = _build_model(model)
+        c = m.damper.clearance_m
+        position = (radius * c * math.cos(angle), radius * c * math.sin(angle))
+        v = 10.0**speed * c
+        velocity = (v * math.cos(direction), v * math.sin(direction))
+        return velocity, mrsfd.film_force(
+            m, current_a=current, position_m=position, velocity_m_s=velocity
+        )
+
+    out = _call(run)
+    if out is not None:
+        velocity, force = out
+        assert all(math.isfinite(f) for f in force.force_n)
+        power = force.force_n[0] * velocity[0] + force.force_n[1] * velocity[1]
+        assert power <= 1e-9 * math.hypot(*force.force_n) * math.hypot(*velocity)
+
+
+# Configuration files: the article's TOML with one line changed, dropped or added.
+
+_TOML_LINES = mrsfd.config.article_toml().splitlines()
+_KEYED = [i for i, line in enumerate(_TOML_LINES) if "=" in line and not line.startswith("#")]
+toml_values = st.one_of(
+    st.floats(allow_nan=False, allow_infinity=False).map(repr),
+    st.sampled_from(
+        ["nan", "inf", "-inf", "-1", "0", "1e400", "true", '"x"', "[1, 2]", "{a = 1}", "", "="]
+    ),
+    st.text(max_size=6),
+)
+
+
+@fuzz
+@given(
+    line=st.sampled_from(_KEYED),
+    value=toml_values,
+    action=st.sampled_from(["replace", "drop", "add", "section"]),
+)
+def test_a_mutated_configuration_is_loaded_or_named(line, value, action):
+    lines = list(_TOML_LINES)
+    key = lines[line].split("=")[0].strip()
+    if action == "replace":
+        lines[line] = f"{key} = {value}"
+    elif action == "drop":
+        del lines[line]
+    elif action == "add":
+        lines.insert(line, f"bogus_{len(value)} = {value or 1}")
+    else:
+        lines.insert(line, f"[{value}]")
+    text = "\n".join(lines) + "\n"
+    config = _call(lambda: mrsfd.loads_config(text))
+    if config is not None:
+        assert isinstance(config, mrsfd.Config)
+
+
+# The command line: random flags and values never raise, never print a traceback.
+
+flags = st.lists(
+    st.one_of(
+        st.sampled_from(
+            [
+                "--psi",
+                "--current",
+                "--drop-start",
+                "--drop-duration",
+                "--rise-start",
+                "--rise-duration",
+                "--run-down",
+                "--json",
+                "--bogus",
+                "-x",
+            ]
+        ),
+        st.sampled_from(["240", "-1e9", "1e17", "nan", "inf", "-", "10.5", "0.6", "abc", ""]),
+    ),
+    max_size=6,
+)
+
+
+@fuzz
+@given(args=flags)
+def test_the_command_line_always_ends_with_an_exit_code(args, capsys):
+    code = main(["simulate", "--t-end", "10.4", *args])
+    _, err = capsys.readouterr()
+    assert code in (0, 1, 2), err
+    assert "Traceback" not in err and "internal error" not in err
+    if code:
+        assert len(err.strip().splitlines()) == 1 and err.startswith("mrsfd: error: "), err
+
+
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf, "240", True, None, [240.0]])
+def test_simulate_rejects_a_phase_that_is_not_a_finite_number(value):
+    with pytest.raises(mrsfd.InvalidInputError, match="unbalance_phase_deg"):
+        mrsfd.simulate(unbalance_phase_deg=value, t_end_s=10.3)
