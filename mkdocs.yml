@@ -52,6 +52,7 @@ nav:
   - Reference:
       - Command line: reference/cli.md
       - Python API: reference/python.md
+  - Reliability: reliability.md
   - Validation: validation.md
 
 markdown_extensions:
