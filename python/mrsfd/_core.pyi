@@ -102,6 +102,8 @@ class Interrupted(KeyboardInterrupt):
     partial: Any
 
 class CancelToken:
+    """One cancellation shared by the calls given it; once raised it stays raised."""
+
     def __init__(self) -> None: ...
     def cancel(self) -> None: ...
     @property

@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from mrsfd import _core
-from mrsfd.errors import Interrupted, _as_float, _invalid, _of_type
+from mrsfd.errors import Interrupted, _as_float, _as_floats, _invalid, _of_type
 from mrsfd.model import Model
 from mrsfd.schedules import CosineRamp, SpeedSchedule
 from mrsfd.simulation import SimulationOptions
@@ -65,10 +65,11 @@ def evaluate_batch(
     dt = _numbers("duration_s", duration_s)
     if dt.shape != t.shape:
         raise _invalid("duration_s", f"{dt.size} values", f"one per start_s ({t.size})")
-    psi = _numbers("unbalance_phase_deg", unbalance_phase_deg)
-    if psi.size == 1 and np.ndim(unbalance_phase_deg) == 0:
-        psi = np.full(t.shape, psi[0])
-    elif psi.shape != t.shape:
+    if np.ndim(unbalance_phase_deg) == 0:
+        psi = np.full(t.shape, _as_float("unbalance_phase_deg", unbalance_phase_deg))
+    else:
+        psi = _numbers("unbalance_phase_deg", unbalance_phase_deg)
+    if psi.shape != t.shape:
         raise _invalid(
             "unbalance_phase_deg",
             f"{psi.size} values",
@@ -96,20 +97,11 @@ def evaluate_batch(
 
 
 def _numbers(field: str, values: object) -> np.ndarray:
-    """A flat float array of ``values``, refusing strings, booleans and nested sequences."""
-    try:
-        array = np.asarray(values)
-    except (TypeError, ValueError):  # ragged nesting
-        raise _invalid(field, values, "numbers (a scalar or a one-dimensional array)") from None
-    if array.dtype == bool or not (
-        np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)
-    ):
-        if array.size == 0 and array.dtype != bool:
-            return np.zeros(0)
-        raise _invalid(field, values, "numbers (a scalar or a one-dimensional array)")
-    if array.ndim > 1:
-        raise _invalid(field, f"an array of shape {array.shape}", "a one-dimensional array")
-    return np.ascontiguousarray(array, dtype=float).ravel()
+    """A float array of a one-dimensional sequence of numbers (strings, booleans and nesting
+    refused by ``_as_floats``)."""
+    if np.ndim(values) == 0 and not isinstance(values, (str, bytes)):
+        values = [values]  # one point
+    return np.asarray(_as_floats(field, values), dtype=float)
 
 
 def _table(raw: dict, t: np.ndarray, dt: np.ndarray, psi: np.ndarray) -> pd.DataFrame:

@@ -26,20 +26,32 @@ import signal
 import sys
 
 
-def _defer_sigint() -> list[object]:
-    """Until ``main`` has loaded the package, Ctrl-C is only noted (main reports it): a signal
-    during an import cannot end in a traceback, nor inside NumPy's import, which turns it into
-    an ImportError. Main thread only (elsewhere signal.signal raises ValueError). Returns
-    [the handler to restore], or [] if nothing was installed."""
-    try:
-        previous = signal.signal(signal.SIGINT, lambda *_: _SIGINT_AT_START_UP.append(True))
-    except ValueError:
-        return []
-    return [signal.default_int_handler if previous is None else previous]
+class _DeferredSigint:
+    """While imports run, Ctrl-C is only noted: a signal during an import can then not end in
+    a traceback, nor inside NumPy's import, which turns it into an ImportError. The previous
+    handler is back on exit; ``main`` reports a noted Ctrl-C. Main thread only (signal
+    handlers live there); elsewhere it does nothing."""
+
+    noted = False
+
+    def __enter__(self) -> _DeferredSigint:
+        try:
+            self.previous = signal.signal(signal.SIGINT, self._note)
+        except ValueError:  # not the main thread
+            self.previous = None
+        return self
+
+    @staticmethod
+    def _note(*_: object) -> None:
+        _DeferredSigint.noted = True
+
+    def __exit__(self, *exc: object) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
 
 
-_SIGINT_AT_START_UP: list[bool] = []
-_HANDLER_BEFORE = _defer_sigint()
+# The rest of this module's imports run under the deferral (closed at the end of the module).
+_START_UP = _DeferredSigint().__enter__()
 
 import argparse  # noqa: E402 (after the handler, on purpose)
 import dataclasses  # noqa: E402
@@ -263,20 +275,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    if not _HANDLER_BEFORE:  # a later call in the same process
-        _HANDLER_BEFORE.extend(_defer_sigint())
     try:
-        import mrsfd.config  # noqa: F401 (NumPy, pandas and the core, under the deferral)
-    except ImportError as exc:
-        return _fail(exc, EXIT_FAILURE)
-    finally:
-        while _HANDLER_BEFORE:  # the start-up is over: Ctrl-C raises again
-            signal.signal(signal.SIGINT, _HANDLER_BEFORE.pop())  # type: ignore[arg-type]
-    if _SIGINT_AT_START_UP:
-        _SIGINT_AT_START_UP.clear()
-        print("mrsfd: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    try:
+        try:
+            with _DeferredSigint():
+                import mrsfd.config  # noqa: F401 (NumPy, pandas and the core)
+        except ImportError as exc:
+            return _fail(exc, EXIT_FAILURE)
+        if _DeferredSigint.noted:  # during this module's import or the package's
+            _DeferredSigint.noted = False
+            raise KeyboardInterrupt
         with warnings.catch_warnings():
             warnings.simplefilter("default")
             warnings.showwarning = _show_warning
@@ -296,11 +303,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _ignore_sigint() -> Any:
     """Ignore SIGINT (main thread only, where handlers live); the previous handler, or None."""
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
+    try:
+        return signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
         return None
-    return signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _show_warning(message: Any, category: Any, *args: Any, **kwargs: Any) -> None:
@@ -698,6 +704,9 @@ def _config_show(args: argparse.Namespace) -> None:
     from mrsfd.config import article_toml
 
     sys.stdout.write(article_toml())
+
+
+_START_UP.__exit__(None, None, None)  # this module's imports are done: Ctrl-C raises again
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -96,6 +96,17 @@ def _of_type(field: str, value: object, kind: type) -> Any:
     return value
 
 
+def _as_pair(field: str, value: object) -> tuple[float, float]:
+    """Two numbers (a string such as "10.7,0.4" is refused, not read character by character)."""
+    if isinstance(value, (str, bytes)):
+        raise _invalid(field, value, "a pair of numbers")
+    try:
+        a, b = value  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise _invalid(field, value, "a pair of numbers") from None
+    return (_as_float(f"{field}[0]", a), _as_float(f"{field}[1]", b))
+
+
 def _as_int(field: str, value: object) -> int:
     """``value`` as an int (integral floats such as ``24.0`` are refused: a count is a count)."""
     import numbers

@@ -28,7 +28,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from mrsfd import _core
-from mrsfd.errors import InvalidInputError, _as_float, _as_int, _invalid, _of_type
+from mrsfd.errors import InvalidInputError, _as_float, _as_int, _as_pair, _invalid, _of_type
 
 __all__ = [
     "Damper",
@@ -290,8 +290,8 @@ def film_force(
     out = _core.film_force(
         model.to_dict(),
         _as_float("current_a", current_a),
-        _pair("position_m", position_m),
-        _pair("velocity_m_s", velocity_m_s),
+        _as_pair("position_m", position_m),
+        _as_pair("velocity_m_s", velocity_m_s),
         **kwargs,
     )
     fy, fz = out["force_n"]
@@ -300,11 +300,3 @@ def film_force(
         jacobian_n_s_per_m=np.asarray(out["jacobian_n_s_per_m"], dtype=float),
         position_jacobian_n_per_m=np.asarray(out["position_jacobian_n_per_m"], dtype=float),
     )
-
-
-def _pair(field: str, value: Any) -> tuple[float, float]:
-    try:
-        a, b = value
-    except (TypeError, ValueError):
-        raise _invalid(field, value, "a pair of numbers (y, z)") from None
-    return (_as_float(f"{field}[0]", a), _as_float(f"{field}[1]", b))

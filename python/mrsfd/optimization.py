@@ -33,6 +33,7 @@ from mrsfd.errors import (
     SolverError,
     _as_float,
     _as_int,
+    _as_pair,
     _invalid,
     _of_type,
 )
@@ -199,8 +200,8 @@ def optimize(
         ramp,
         psi,
         method,
-        _pair("start", start),
-        _pair("edges", edges),
+        _as_pair("start", start),
+        _as_pair("edges", edges),
         _as_float("accuracy", accuracy),
         options.to_dict(),
         _count("max_evaluations", max_evaluations),
@@ -216,23 +217,12 @@ def optimize(
     return _result(raw, psi, method, run_down)
 
 
-def _pair(field: str, value: object) -> tuple[float, float]:
-    """Two numbers (a string such as "10.7,0.4" is refused, not read character by character)."""
-    if isinstance(value, (str, bytes)):
-        raise _invalid(field, value, "a pair of numbers")
-    try:
-        a, b = value  # type: ignore[misc]
-    except (TypeError, ValueError):
-        raise _invalid(field, value, "a pair of numbers") from None
-    return (_as_float(f"{field}[0]", a), _as_float(f"{field}[1]", b))
-
-
 def _box(value: object) -> tuple[tuple[float, float], tuple[float, float]]:
     try:
         lower, upper = value  # type: ignore[misc]
     except (TypeError, ValueError):
         raise _invalid("bounds", value, "((T_lo, dT_lo), (T_hi, dT_hi))") from None
-    return (_pair("bounds[0]", lower), _pair("bounds[1]", upper))
+    return (_as_pair("bounds[0]", lower), _as_pair("bounds[1]", upper))
 
 
 def _count(field: str, value: object) -> int:
@@ -370,11 +360,12 @@ def _direct(
             maxfun=int(maxfun),
             locally_biased=True,
         )
-    except Interrupted as exc:
-        exc.partial = _direct_result(
+    except KeyboardInterrupt as exc:  # the core's Interrupted, or Ctrl-C between its calls
+        error = exc if isinstance(exc, Interrupted) else Interrupted("interrupted")
+        error.partial = _direct_result(
             history, "cancelled", time.perf_counter() - started, psi, box, run_down
         )
-        raise
+        raise error from None
     termination = "converged" if found.status in (3, 4, 5) else "budget"
     if not any(math.isfinite(h[2]) for h in history):
         raise SolverError(

@@ -86,6 +86,8 @@ def optimize_phases(
     if not phases:
         raise InvalidInputError("psi_deg is empty: give at least one phase")
     workers = _as_int("max_workers", max_workers)
+    if workers < 1:
+        raise _invalid("max_workers", workers, "at least 1")
     # One token for every thread: Ctrl-C reaches only this (the main) thread, which raises it.
     token = _core.CancelToken()
     finished: dict[int, OptimizationResult] = {}
@@ -97,15 +99,18 @@ def optimize_phases(
             on_done(result)
         return result
 
-    pool = ThreadPoolExecutor(max_workers=max(1, workers))
+    pool = ThreadPoolExecutor(max_workers=workers)
     try:
         futures = [pool.submit(one, i, psi) for i, psi in enumerate(phases)]
         # Wait in short slices: the kernel may hand SIGINT to a worker thread, and a main
         # thread blocked without a timeout would then never run the Python handler.
-        while wait(futures, timeout=0.05, return_when=FIRST_EXCEPTION).not_done:
-            if any(f.done() and f.exception() is not None for f in futures):
-                break
-        return PhaseSweep(tuple(f.result() for f in futures))
+        while True:
+            pending = wait(futures, timeout=0.05, return_when=FIRST_EXCEPTION).not_done
+            failed = [f.exception() for f in futures if f.done() and f.exception()]
+            if failed:  # the first failure ends the sweep (the others are cancelled below)
+                raise failed[0]
+            if not pending:
+                return PhaseSweep(tuple(f.result() for f in futures))
     except KeyboardInterrupt:
         token.cancel()
         pool.shutdown(wait=True, cancel_futures=True)
@@ -115,6 +120,7 @@ def optimize_phases(
         raise error from None
     except BaseException:
         token.cancel()  # one phase failed: the others need not run to the end
+        pool.shutdown(wait=True, cancel_futures=True)
         raise
     finally:
         pool.shutdown(wait=True)

@@ -92,7 +92,7 @@ def test_unknown_section():
 
 def test_negative_mass_names_the_field_and_range():
     message = _error("[rotor]\ndisc_mass_kg = -250.0\n")
-    assert "rotor.disc_mass_kg" in message and "-250" in message and "1e-3 to 1e7 kg" in message
+    assert "rotor.disc_mass_kg" in message and "-250" in message and "0.001 to 1e7 kg" in message
 
 
 def test_core_viscosity_not_above_viscosity():
@@ -102,7 +102,7 @@ def test_core_viscosity_not_above_viscosity():
 
 def test_wrong_type_names_the_field_and_the_range():
     message = _error('[rotor]\ndisc_mass_kg = "250"\n')
-    assert "rotor.disc_mass_kg" in message and "string" in message and "1e-3 to 1e7 kg" in message
+    assert "rotor.disc_mass_kg" in message and "string" in message and "0.001 to 1e7 kg" in message
     assert "damper.film_model" in _error("[damper]\nfilm_model = 1\n")
     assert "damper.film_model" in _error('[damper]\nfilm_model = "honey"\n')
     assert "rotor.gravity_m_per_s2" in _error("[rotor]\ngravity_m_per_s2 = true\n")

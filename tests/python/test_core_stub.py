@@ -107,3 +107,29 @@ def test_python_enums_are_the_core_variants():
     }
     for method in Method:
         _core.validate_options({"method": method.value})
+
+
+def test_the_lazy_exports_and_the_type_checking_imports_agree():
+    """``mrsfd/__init__.py`` names each public object twice: for loading on first use
+    (``_EXPORTS``) and for type checkers; the two lists must be the same."""
+    tree = ast.parse(Path(mrsfd.__file__).read_text(encoding="utf-8"))
+    blocks = [
+        node
+        for node in tree.body
+        if isinstance(node, ast.If) and ast.unparse(node.test) == "TYPE_CHECKING"
+    ]
+    assert len(blocks) == 1
+    imported = {
+        (node.module, alias.name)
+        for node in blocks[0].body
+        if isinstance(node, ast.ImportFrom)
+        for alias in node.names
+    }
+    assert imported == set((module, name) for name, module in mrsfd._EXPORTS.items())
+
+
+def test_every_submodule_loads_on_attribute_access():
+    files = {p.stem for p in Path(mrsfd.__file__).parent.glob("*.py")}
+    assert {f for f in files if not f.startswith("_")} == mrsfd._SUBMODULES
+    for name in sorted(mrsfd._SUBMODULES):
+        assert getattr(mrsfd, name).__name__ == f"mrsfd.{name}"

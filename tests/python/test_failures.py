@@ -5,6 +5,7 @@ failure gives the time and the position; nothing is silently wrong."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import warnings
 
@@ -92,13 +93,14 @@ def test_a_runaway_is_a_solver_error_that_says_where_and_why():
 
 @pytest.mark.parametrize("psi", ["1e17", "1e15", "1e20", "-80", "640"])
 def test_a_huge_or_negative_phase_is_the_same_angle(psi, capsys):
-    # 1e15, 1e20 and 1e17 mod 360 are 280, 280 and 280; -80 and 640 are 280 too.
-    assert math.fmod(float(psi), 360.0) % 360.0 == 280.0
-    code, out, _ = _cli(capsys, "simulate", f"--psi={psi}", "--t-end", "11.2", "--json")
-    assert code == 0
-    _, ref, _ = _cli(capsys, "simulate", "--psi", "280", "--t-end", "11.2", "--json")
-    key = '"max_radial_displacement_um"'
-    assert out.split(key)[1].split(",")[0] == ref.split(key)[1].split(",")[0]
+    """Each is 280° plus a whole number of turns (1e15, 1e17 and 1e20 are exact in binary)."""
+
+    def r_um(value: str) -> float:
+        code, out, _ = _cli(capsys, "simulate", f"--psi={value}", "--t-end", "11.2", "--json")
+        assert code == 0
+        return json.loads(out)["max_radial_displacement_um"]
+
+    assert r_um(psi) == r_um("280")
 
 
 # 6 and 7. A breakpoint long before the run is named; negative numbers after a space are values.

@@ -41,7 +41,7 @@ DOCUMENTED = (
 
 
 def _is_documented(error: BaseException) -> bool:
-    return isinstance(error, DOCUMENTED) and not isinstance(error, mrsfd.InternalError)
+    return isinstance(error, DOCUMENTED)  # InternalError, an MrsfdError too, is not among them
 
 
 # Values: mostly plausible, sometimes anything.

@@ -21,6 +21,7 @@ import mrsfd
 import numpy as np
 import pytest
 from mrsfd import _core
+from mrsfd.cli import main
 
 #: Time from SIGINT to exit that the issue allows (measured: ~0.03-0.1 s on 2 cores); the
 #: bound is looser than the aim so that a loaded CI host does not fail the suite.
@@ -77,30 +78,48 @@ def test_sigint_stops_a_long_command_at_once(name):
     _assert_one_line(err)
 
 
-def test_an_interrupted_phase_sweep_prints_the_phases_it_finished():
-    # Twelve phases of ~0.5 s on two workers: by 3 s some have finished, most have not.
-    phases = ",".join(str(30 * k) for k in range(12))
-    code, _, out, err = _interrupt(_mrsfd() + ["optimize", "--psi", phases, "--json"], 3.0)
-    assert code == 130, err
+def test_an_interrupted_phase_sweep_prints_the_phases_it_finished(capsys, monkeypatch):
+    """The CLI's side of it, deterministic: the sweep is interrupted after one phase."""
+    import mrsfd.phase
+
+    real = mrsfd.phase.optimize_phases
+
+    def one_then_ctrl_c(phases, on_done=None, **kwargs):
+        return real(
+            phases, max_workers=1, on_done=lambda _: os.kill(os.getpid(), signal.SIGINT), **kwargs
+        )
+
+    monkeypatch.setattr(mrsfd.phase, "optimize_phases", one_then_ctrl_c)
+    code = main(["optimize", "--psi", "240,0,60", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 130
     _assert_one_line(err)
+    assert "1 of 3 phases finished" in err
     data = json.loads(out)
     assert data["interrupted"] is True
-    assert 0 < len(data["results"]) < 12
-    assert all(np.isfinite(r["R_um"]) for r in data["results"])
+    assert [r["psi_deg"] for r in data["results"]] == [240.0]
+    assert np.isfinite(data["results"][0]["R_um"])
+
+
+#: A child that says when the interpreter's own start-up is over (and the package's empty
+#: __init__ is loaded), then runs the command: the delays below count from there.
+START_UP_SCRIPT = (
+    "import os, sys, mrsfd; os.write(2, b'ready\\n'); from mrsfd.cli import main; sys.exit(main())"
+)
 
 
 def test_sigint_during_start_up_never_prints_a_traceback():
     """From the first line of ``mrsfd.cli`` Ctrl-C is handled: during the imports (NumPy,
-    pandas, the core load inside ``main``), and after. The first ~40 ms of a process are the
-    interpreter's own start-up, which prints its own KeyboardInterrupt; the delays start later."""
-    for after_s in (0.08, 0.1, 0.12, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6):
+    pandas, the core load inside ``main``), and after."""
+    for after_s in (0.03, 0.05, 0.08, 0.1, 0.15, 0.2, 0.3, 0.4, 0.6):
         process = subprocess.Popen(
-            ["mrsfd", *LONG_COMMANDS["optimize"]],
+            [sys.executable, "-c", START_UP_SCRIPT, *LONG_COMMANDS["optimize"]],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
             env=_env(),
         )
+        assert process.stderr.readline() == "ready\n"
         time.sleep(after_s)
         process.send_signal(signal.SIGINT)
         _, err = process.communicate(timeout=30)

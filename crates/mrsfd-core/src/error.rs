@@ -114,11 +114,25 @@ pub fn within(field: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<(
     if value >= lo && value <= hi {
         Ok(())
     } else {
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
         Err(MrsfdError::invalid(
             field,
             value,
-            &format!("{lo:e} to {hi:e} {unit}").replace("e0 ", " "),
+            &format!("{} to {}{unit}", readable(lo), readable(hi)),
         ))
+    }
+}
+
+/// Plain digits from 10⁻³ to 10⁴, powers of ten outside ("1e7", "1e-12").
+fn readable(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e4).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
     }
 }
 

@@ -104,6 +104,9 @@ impl SolverStats {
 /// reported as a divergence with its likely cause, not as a bare integrator message.
 const RUNAWAY_CLEARANCES: f64 = 100.0;
 
+/// A journal this far out (a fraction of the clearance) when trials hit the ring is at it.
+const NEAR_RING: f64 = 0.9;
+
 /// A Jacobian of the reduced ODE and the (t, x) it belongs to.
 type JacobianAt = (f64, [f64; 6], [[f64; 6]; 6]);
 
@@ -293,28 +296,14 @@ impl Segment<'_> {
                                 return Err(self.diverged(t, what, t_prev, x_prev));
                             }
                             let state_at = |tq: f64| -> [f64; 6] {
-                                let mut out = [0.0; 6];
-                                match solver.interpolate(tq) {
-                                    Ok(v) => {
-                                        for (i, o) in out.iter_mut().enumerate() {
-                                            *o = v.get_index(i);
-                                        }
-                                    }
-                                    Err(_) => out.fill(f64::NAN),
-                                }
-                                out
+                                solver
+                                    .interpolate(tq)
+                                    .map_or([f64::NAN; 6], |v| read_state(&v))
                             };
                             let rate_at = |tq: f64| -> [f64; 6] {
-                                let mut out = [0.0; 6];
-                                match solver.interpolate_dy(tq) {
-                                    Ok(v) => {
-                                        for (i, o) in out.iter_mut().enumerate() {
-                                            *o = v.get_index(i);
-                                        }
-                                    }
-                                    Err(_) => out.fill(f64::NAN),
-                                }
-                                out
+                                solver
+                                    .interpolate_dy(tq)
+                                    .map_or([f64::NAN; 6], |v| read_state(&v))
                             };
                             observe(&StepView {
                                 t_prev,
@@ -323,6 +312,8 @@ impl Segment<'_> {
                                 rate_at: &rate_at,
                             })?;
                             self.cancel.check(t)?;
+                            // A failed trial before this accepted step explains nothing now.
+                            failure.borrow_mut().take();
                             t_prev = t;
                             x_prev = x;
                             taken += 1;
@@ -368,7 +359,7 @@ impl Segment<'_> {
         let c = self.dynamics.length_scale();
         let eccentricity = x_prev[4].hypot(x_prev[5]) / c;
         let disc = x_prev[0].hypot(x_prev[1]) / c;
-        let cause = if eccentricity > 0.9 {
+        let cause = if eccentricity > NEAR_RING {
             format!(
                 "the journal was at {:.1} % of the clearance, where the film force grows as 1/h³ \
                  (a load too large for this damper: check the unbalance and the clearance)",
@@ -391,9 +382,8 @@ impl Segment<'_> {
         }
     }
 
-    /// The error for a step that diffsol gave up on after the last accepted (t_prev, x_prev).
-    /// A right-hand side that saw the journal beyond the ring means the film closed along the
-    /// way: the contact is where the run last was, with its film thickness, not the trial state.
+    /// The error for a step that diffsol gave up on after the last accepted (t_prev, x_prev),
+    /// from what the right-hand side saw on the failed trials since (`cause`).
     fn step_failure(
         &self,
         cause: Option<MrsfdError>,
@@ -401,19 +391,26 @@ impl Segment<'_> {
         t_prev: f64,
         x_prev: [f64; 6],
     ) -> MrsfdError {
+        let c = self.dynamics.length_scale();
+        let near_ring = x_prev[4].hypot(x_prev[5]) >= NEAR_RING * c;
         match cause {
-            Some(MrsfdError::Contact { clearance_m, .. }) => MrsfdError::Contact {
+            // Trials beyond the ring from a journal at it: the film closed along the way, and
+            // the contact is where the run last was (with its film thickness), not the trial.
+            Some(MrsfdError::Contact { clearance_m, .. }) if near_ring => MrsfdError::Contact {
                 time_s: t_prev,
                 y_d_m: x_prev[4],
                 z_d_m: x_prev[5],
                 radius_m: x_prev[4].hypot(x_prev[5]),
                 clearance_m,
             },
+            // Trials thrown beyond the ring, or to a state whose film force overflows: the
+            // run could not be followed from there, whatever a trial saw.
+            Some(MrsfdError::Contact { .. }) | Some(MrsfdError::InvalidInput { .. }) => {
+                self.diverged(t_prev, e.to_string(), t_prev, x_prev)
+            }
             Some(other) => other,
             // A disc far beyond any physical reach: the integrator lost a runaway, say so.
-            None if x_prev[0].hypot(x_prev[1])
-                > RUNAWAY_CLEARANCES * self.dynamics.length_scale() =>
-            {
+            None if x_prev[0].hypot(x_prev[1]) > RUNAWAY_CLEARANCES * c => {
                 self.diverged(t_prev, e.to_string(), t_prev, x_prev)
             }
             None => solver_error(t_prev, e),

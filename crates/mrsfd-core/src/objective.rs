@@ -2,9 +2,9 @@
 //! (T, ΔT, ψ) points in parallel. Inside a batch a failure is a value: every
 //! point gets a status, and the points that succeeded are never lost.
 
-use crate::error::{finite, non_negative, Result};
+use crate::error::Result;
 use crate::model::Model;
-use crate::schedule::{CurrentSchedule, SpeedSchedule};
+use crate::schedule::{duration_in_range, time_in_range, CurrentSchedule, SpeedSchedule};
 use crate::simulate::{settled_start, simulate, Initial, Simulation, SimulationOptions};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -186,8 +186,8 @@ impl<'a> RunUpObjective<'a> {
 
     /// The run at (T, ΔT).
     pub fn run(&self, start_s: f64, duration_s: f64) -> Result<Simulation> {
-        finite("points.start_s", start_s)?;
-        non_negative("points.duration_s", duration_s)?;
+        time_in_range("points.start_s", start_s)?;
+        duration_in_range("points.duration_s", duration_s)?;
         let initial = match self.settled {
             Some((t0, x)) if start_s > t0 => Initial::State(x),
             _ => self.options.initial,

@@ -119,13 +119,18 @@ fn shoot(
                 xn[i] += lambda * step[i];
             }
             // A full step can leave the clearance (or the journal solve's reach) even when the
-            // orbit does not: that trial failed, not the orbit; a shorter step is tried.
+            // orbit does not: that trial failed, not the orbit; a shorter step is tried. Other
+            // failures (a step budget, a cancel) are the run's and end it.
             let fxn = match flow(xn, t_a, t_start) {
                 Ok(fxn) => fxn,
-                Err(MrsfdError::Cancelled { time_s }) => {
-                    return Err(MrsfdError::Cancelled { time_s })
-                }
-                Err(_) if lambda >= 1.0 / 64.0 => {
+                Err(
+                    e @ (MrsfdError::Contact { .. }
+                    | MrsfdError::JournalVelocity { .. }
+                    | MrsfdError::Diverged { .. }),
+                ) => {
+                    if lambda < 1.0 / 64.0 {
+                        return Err(fail(format!("every shortened Newton step failed: {e}")));
+                    }
                     lambda *= 0.5;
                     continue;
                 }

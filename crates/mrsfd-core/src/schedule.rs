@@ -5,7 +5,7 @@
 //! evaluated with the formula of that segment's piece, so a jump at the end of a
 //! segment is never seen early (one-sided limits, as diffrax's `jump_ts`).
 
-use crate::error::{finite, non_negative, positive, within, MrsfdError, Result};
+use crate::error::{finite, positive, within, MrsfdError, Result};
 use std::f64::consts::PI;
 
 /// Rotor speed ω(t), rad/s.
@@ -84,7 +84,7 @@ impl SpeedSchedule {
                 speed_in_range("speed.to_rad_s", *to_rad_s)?;
                 time_in_range("speed.start_s", *start_s)?;
                 positive("speed.duration_s", *duration_s)?;
-                time_in_range("speed.duration_s", *duration_s)
+                duration_in_range("speed.duration_s", *duration_s)
             }
             SpeedSchedule::Table {
                 time_s,
@@ -197,8 +197,7 @@ impl CurrentSchedule {
                 current_in_range("current.from_a", *from_a)?;
                 current_in_range("current.to_a", *to_a)?;
                 time_in_range("current.start_s", *start_s)?;
-                non_negative("current.duration_s", *duration_s)?;
-                time_in_range("current.duration_s", *duration_s)
+                duration_in_range("current.duration_s", *duration_s)
             }
             CurrentSchedule::Table { time_s, current_a } => {
                 validate_table("current", time_s, "current_a", current_a)?;
@@ -268,6 +267,10 @@ pub fn current_in_range(field: &str, value: f64) -> Result<()> {
 
 pub fn time_in_range(field: &str, value: f64) -> Result<()> {
     within(field, value, -1e7, 1e7, "s")
+}
+
+pub fn duration_in_range(field: &str, value: f64) -> Result<()> {
+    within(field, value, 0.0, 1e7, "s")
 }
 
 fn validate_table(section: &str, time: &[f64], value_name: &str, values: &[f64]) -> Result<()> {

@@ -11,7 +11,7 @@ use crate::model::{FilmModel, Model};
 use crate::periodic::{settled_state, Shooting};
 use crate::roots::falling_zero;
 use crate::schedule::{
-    piece_index, speed_at, CurrentPiece, CurrentSchedule, SpeedPiece, SpeedSchedule,
+    piece_index, speed_at, time_in_range, CurrentPiece, CurrentSchedule, SpeedPiece, SpeedSchedule,
 };
 use std::cell::Cell;
 
@@ -134,13 +134,13 @@ pub struct Simulation {
 impl SimulationOptions {
     pub fn validate(&self) -> Result<()> {
         finite("options.unbalance_phase_deg", self.unbalance_phase_rad)?;
-        finite("options.t_end_s", self.t_end_s)?;
+        time_in_range("options.t_end_s", self.t_end_s)?;
         if let Some(t) = self.start_time_s {
-            finite("options.start_time_s", t)?;
+            time_in_range("options.start_time_s", t)?;
         }
         if let Some((a, b)) = self.window_s {
-            finite("options.window_s[0]", a)?;
-            finite("options.window_s[1]", b)?;
+            time_in_range("options.window_s[0]", a)?;
+            time_in_range("options.window_s[1]", b)?;
             if b <= a {
                 return Err(MrsfdError::invalid(
                     "options.window_s",
@@ -220,11 +220,14 @@ fn setup(
         (Some(t), _) => t,
         (None, Initial::Rest) => 0.0,
         (None, Initial::Periodic | Initial::State(_)) => {
-            let mut t = breakpoints.first().copied().unwrap_or(0.0);
-            if let Some((a, _)) = options.window_s {
-                t = t.min(a);
-            }
-            check_lead_in(t, &speed_pieces, current)?;
+            let first_break = breakpoints.first().copied().unwrap_or(0.0);
+            // The field that sets the start, named if the start is refused.
+            let (t, field) = match (options.window_s, current) {
+                (Some((a, _)), _) if a < first_break => (a, "options.window_s[0]"),
+                (_, CurrentSchedule::Table { .. }) => (first_break, "current.time_s[0]"),
+                _ => (first_break, "current.start_s"),
+            };
+            check_lead_in(t, field, &speed_pieces)?;
             t
         }
     };
@@ -262,18 +265,16 @@ fn setup(
 }
 
 /// The run starts at the first breakpoint; refuse one far ahead of the first change of speed.
-fn check_lead_in(start: f64, speed_pieces: &[SpeedPiece], current: &CurrentSchedule) -> Result<()> {
+fn check_lead_in(start: f64, field: &str, speed_pieces: &[SpeedPiece]) -> Result<()> {
     let Some(first_speed_change) = speed_pieces.iter().map(|p| p.start).find(|t| t.is_finite())
     else {
         return Ok(());
     };
+    // Only a start before the speed changes can be this early, so the field is the window's
+    // or the current schedule's.
     if start >= first_speed_change - MAX_LEAD_IN_S {
         return Ok(());
     }
-    let field = match current {
-        CurrentSchedule::Table { .. } => "current.time_s[0]",
-        _ => "current.start_s",
-    };
     Err(MrsfdError::invalid(
         field,
         start,
@@ -470,6 +471,11 @@ pub fn simulate(
         let seg = setup.segment(setup.pieces_at(mid), options, &counters, &guess);
         // By the midpoint: a window end merged with a breakpoint may sit a few ulps off.
         let in_window = mid >= window.0 && mid <= window.1;
+        if in_window {
+            // The state at a segment's start (the window's own start included) is a
+            // candidate too: steps offer only their ends and interior maxima.
+            window_peak.offer(radius(&x), a);
+        }
         let mut x_prev = x;
         let mut observe = |view: &StepView| -> Result<()> {
             let xb = (view.state_at)(view.t);

@@ -274,11 +274,17 @@ proptest! {
                 prop_assert!(run.final_state.iter().all(|x| x.is_finite()));
             }
             Err(MrsfdError::Cancelled { .. }) => prop_assert!(false, "nobody cancelled"),
-            Err(MrsfdError::InvalidInput { .. }) => {}
-            Err(e) => {
-                let msg = e.to_string();
-                prop_assert!(!msg.contains("NaN"), "{msg}");
+            // Only a model that is itself invalid may be refused as input.
+            Err(MrsfdError::InvalidInput { .. }) => prop_assert!(model.validate().is_err()),
+            // A failure in a run says when, and never with a NaN.
+            Err(e @ (MrsfdError::Contact { time_s, .. }
+            | MrsfdError::Diverged { time_s, .. }
+            | MrsfdError::Solver { time_s, .. }
+            | MrsfdError::JournalVelocity { time_s, .. })) => {
+                prop_assert!(time_s.is_finite(), "{e}");
+                prop_assert!(!e.to_string().contains("NaN"), "{e}");
             }
+            Err(e) => prop_assert!(!e.to_string().contains("NaN"), "{e}"),
         }
     }
 }

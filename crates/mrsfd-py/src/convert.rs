@@ -9,6 +9,24 @@ use mrsfd_core::simulate::{unbalance_phase_rad, Initial, SimulationOptions};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+/// "model" for the top level, else the section's path.
+fn named(path: &str) -> String {
+    if path.is_empty() {
+        "model".into()
+    } else {
+        path.into()
+    }
+}
+
+/// "<repr of the value> (allowed: <allowed>)", in the core's wording.
+fn given(v: &Bound<'_, PyAny>, allowed: &str) -> String {
+    let shown = v
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "the value".into());
+    format!("{shown} (allowed: {allowed})")
+}
+
 /// A dict section with its path, which checks for unknown and missing keys.
 struct Section<'py> {
     dict: Bound<'py, PyDict>,
@@ -19,7 +37,7 @@ impl<'py> Section<'py> {
     fn new(obj: &Bound<'py, PyAny>, path: &str) -> PyResult<Self> {
         let dict = obj
             .cast::<PyDict>()
-            .map_err(|_| invalid(path, "expected a table (dict)"))?
+            .map_err(|_| invalid(&named(path), &given(obj, "a table (dict)")))?
             .clone();
         Ok(Section {
             dict,
@@ -39,7 +57,7 @@ impl<'py> Section<'py> {
         for key in self.dict.keys() {
             let k: String = key
                 .extract()
-                .map_err(|_| invalid(&self.path, "keys must be strings"))?;
+                .map_err(|_| invalid(&named(&self.path), &given(&key, "string keys")))?;
             if !allowed.contains(&k.as_str()) {
                 return Err(invalid(
                     &self.field(&k),
@@ -62,31 +80,29 @@ impl<'py> Section<'py> {
             .ok_or_else(|| invalid(&self.field(key), "missing (required)"))
     }
 
+    fn number(&self, key: &str, v: &Bound<'py, PyAny>) -> PyResult<f64> {
+        v.extract::<f64>()
+            .map_err(|_| invalid(&self.field(key), &given(v, "a number")))
+    }
+
     fn f64(&self, key: &str) -> PyResult<f64> {
-        self.get(key)?
-            .extract::<f64>()
-            .map_err(|_| invalid(&self.field(key), "expected a number"))
+        self.number(key, &self.get(key)?)
     }
 
     fn f64_opt(&self, key: &str) -> PyResult<Option<f64>> {
-        self.get_opt(key)?
-            .map(|v| {
-                v.extract::<f64>()
-                    .map_err(|_| invalid(&self.field(key), "expected a number"))
-            })
-            .transpose()
+        self.get_opt(key)?.map(|v| self.number(key, &v)).transpose()
     }
 
     fn string(&self, key: &str) -> PyResult<String> {
-        self.get(key)?
-            .extract::<String>()
-            .map_err(|_| invalid(&self.field(key), "expected a string"))
+        let v = self.get(key)?;
+        v.extract::<String>()
+            .map_err(|_| invalid(&self.field(key), &given(&v, "a string")))
     }
 
     fn vec(&self, key: &str) -> PyResult<Vec<f64>> {
-        self.get(key)?
-            .extract::<Vec<f64>>()
-            .map_err(|_| invalid(&self.field(key), "expected a list of numbers"))
+        let v = self.get(key)?;
+        v.extract::<Vec<f64>>()
+            .map_err(|_| invalid(&self.field(key), &given(&v, "a list of numbers")))
     }
 
     fn sub(&self, key: &str) -> PyResult<Section<'py>> {

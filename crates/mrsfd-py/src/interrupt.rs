@@ -19,7 +19,9 @@ use std::time::Duration;
 const POLL: Duration = Duration::from_millis(20);
 
 /// A cancel flag that Python code can raise, shared by the calls it is passed to (the phase
-/// sweep gives one to all its threads and raises it on Ctrl-C).
+/// sweep gives one to all its threads and raises it on Ctrl-C). It is one cancellation: once
+/// raised (by `cancel()`, or by a Ctrl-C during a call that holds it) it stays raised, and
+/// every later call given it stops at once; take a new token for new work.
 #[pyclass(module = "mrsfd._core", name = "CancelToken", frozen)]
 pub struct CancelToken {
     pub inner: Cancel,

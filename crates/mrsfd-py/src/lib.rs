@@ -80,15 +80,7 @@ fn film_force<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     boundary(|| {
         let m = model_from(model)?;
-        for (name, v) in [
-            ("current_a", current_a),
-            ("position_m[0]", position_m.0),
-            ("position_m[1]", position_m.1),
-            ("velocity_m_s[0]", velocity_m_s.0),
-            ("velocity_m_s[1]", velocity_m_s.1),
-        ] {
-            mrsfd_core::error::finite(name, v).map_err(to_py)?;
-        }
+        // The position and velocity are checked by the film force itself.
         mrsfd_core::schedule::current_in_range("current_a", current_a).map_err(to_py)?;
         let base = FilmQuadrature::default();
         let quadrature = FilmQuadrature {
@@ -137,8 +129,12 @@ fn simulate<'py>(
         let started = std::time::Instant::now();
         let run = interruptible(py, &o.cancel, || core_simulate(&m, &s, &c, &o))?;
         let sim = match run.value {
-            Err(e @ MrsfdError::Cancelled { .. }) => {
+            // A signal that came as the run ended is reported all the same, never lost.
+            Err(e) if run.signal.is_some() || matches!(e, MrsfdError::Cancelled { .. }) => {
                 return Err(interrupted(py, run.signal, e.to_string(), None))
+            }
+            Ok(_) if run.signal.is_some() => {
+                return Err(interrupted(py, run.signal, "interrupted".into(), None))
             }
             other => other.map_err(to_py)?,
         };
@@ -472,9 +468,11 @@ fn optimize_one<'py>(
         }
         None => return Err(raise(SOLVER, "the search evaluated no point".into())),
     }
-    let (x, value) = best
-        .as_ref()
-        .map_or(([f64::NAN; 2], f64::NAN), |b| ([b.x[0], b.x[1]], b.value));
+    // No finished point (or only failed ones) before an interruption: no optimum, NaN.
+    let (x, value) = match &best {
+        Some(b) if b.value.is_finite() => ([b.x[0], b.x[1]], b.value),
+        _ => ([f64::NAN; 2], f64::NAN),
+    };
     out.set_item("T_s", x[0])?;
     out.set_item("dT_s", x[1])?;
     out.set_item("R_m", value)?;
@@ -602,8 +600,11 @@ fn passage_time(
             core_passage_time(&m, &s, &c, &o, [point_m.0, point_m.1], after_s)
         })?;
         match run.value {
-            Err(e @ MrsfdError::Cancelled { .. }) => {
+            Err(e) if run.signal.is_some() || matches!(e, MrsfdError::Cancelled { .. }) => {
                 Err(interrupted(py, run.signal, e.to_string(), None))
+            }
+            Ok(_) if run.signal.is_some() => {
+                Err(interrupted(py, run.signal, "interrupted".into(), None))
             }
             other => other.map_err(to_py),
         }
