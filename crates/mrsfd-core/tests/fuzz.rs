@@ -274,8 +274,11 @@ proptest! {
                 prop_assert!(run.final_state.iter().all(|x| x.is_finite()));
             }
             Err(MrsfdError::Cancelled { .. }) => prop_assert!(false, "nobody cancelled"),
-            // Only a model that is itself invalid may be refused as input.
-            Err(MrsfdError::InvalidInput { .. }) => prop_assert!(model.validate().is_err()),
+            // Only a model that is itself invalid may be refused as input (or the Bingham
+            // film, whose force is set-valued at rest: it cannot be integrated).
+            Err(MrsfdError::InvalidInput { .. }) => prop_assert!(
+                model.validate().is_err() || model.damper.film_model == FilmModel::Bingham
+            ),
             // A failure in a run says when, and never with a NaN.
             Err(e @ (MrsfdError::Contact { time_s, .. }
             | MrsfdError::Diverged { time_s, .. }
