@@ -22,7 +22,14 @@ import numpy as np
 import pandas as pd
 
 from mrsfd import _core
-from mrsfd.errors import Interrupted, _as_float, _as_floats, _invalid, _of_type
+from mrsfd.errors import (
+    Interrupted,
+    InvalidInputError,
+    _as_float,
+    _as_floats,
+    _invalid,
+    _of_type,
+)
 from mrsfd.model import Model
 from mrsfd.schedules import CosineRamp, SpeedSchedule
 from mrsfd.simulation import SimulationOptions
@@ -64,16 +71,14 @@ def evaluate_batch(
     t = _numbers("start_s", start_s)
     dt = _numbers("duration_s", duration_s)
     if dt.shape != t.shape:
-        raise _invalid("duration_s", f"{dt.size} values", f"one per start_s ({t.size})")
+        raise _count_mismatch("duration_s", dt.size, f"one per start_s ({t.size})")
     if np.ndim(unbalance_phase_deg) == 0:
         psi = np.full(t.shape, _as_float("unbalance_phase_deg", unbalance_phase_deg))
     else:
         psi = _numbers("unbalance_phase_deg", unbalance_phase_deg)
     if psi.shape != t.shape:
-        raise _invalid(
-            "unbalance_phase_deg",
-            f"{psi.size} values",
-            f"one number, or one per start_s ({t.size})",
+        raise _count_mismatch(
+            "unbalance_phase_deg", psi.size, f"one number, or one per start_s ({t.size})"
         )
     if not isinstance(run_to_end, bool):
         raise _invalid("run_to_end", run_to_end, "true or false")
@@ -94,6 +99,10 @@ def evaluate_batch(
             exc.partial = _table(exc.partial, t, dt, psi)
         raise
     return _table(raw, t, dt, psi)
+
+
+def _count_mismatch(field: str, count: int, allowed: str) -> InvalidInputError:
+    return InvalidInputError(f"invalid {field}: {count} values (allowed: {allowed})")
 
 
 def _numbers(field: str, values: object) -> np.ndarray:

@@ -285,6 +285,69 @@ def test_optimize_gives_a_finite_optimum_or_a_documented_error(
 
 @fuzz
 @given(
+    start=st.tuples(st.floats(10.1, 10.3), st.floats(0.0, 0.2)),
+    edges=st.tuples(st.floats(0.01, 0.2), st.floats(0.01, 0.2)),
+    accuracy=st.floats(0.005, 0.2),
+    budget=st.integers(1, 6),
+    psi=st.floats(-720.0, 720.0),
+    method=st.sampled_from(["evolution", "nelder-mead"]),
+)
+def test_plausible_searches_give_a_finite_optimum_within_budget(
+    start, edges, accuracy, budget, psi, method
+):
+    """Every argument plausible: the search must run (a failure here is a finding)."""
+    options = mrsfd.SimulationOptions(t_end_s=10.3, window_s=(10.2, 10.3), record=False)
+    result = mrsfd.optimize(
+        psi_deg=psi,
+        method=method,
+        start=start,
+        edges=edges,
+        accuracy=accuracy,
+        max_evaluations=budget,
+        options=options,
+    )
+    assert math.isfinite(result.R_um) and 0 < result.evaluations <= budget
+    (t_lo, dt_lo), (t_hi, dt_hi) = result.bounds
+    assert t_lo <= result.T_s <= t_hi and dt_lo <= result.dT_s <= dt_hi
+
+
+@fuzz
+@given(
+    points=st.lists(
+        st.tuples(
+            mostly(st.floats(10.1, 10.35)),
+            mostly(st.floats(0.0, 0.3)),
+            mostly(st.floats(-720.0, 720.0)),
+        ),
+        min_size=1,
+        max_size=4,
+    )
+)
+def test_every_point_of_a_batch_gets_its_own_status(points):
+    """Matched arrays with a few bad values: each point fails or succeeds on its own."""
+    options = mrsfd.SimulationOptions(t_end_s=10.35, window_s=(10.2, 10.35), record=False)
+
+    def run():
+        t, dt, psi = (list(column) for column in zip(*points, strict=True))
+        return mrsfd.evaluate_batch(
+            start_s=t, duration_s=dt, unbalance_phase_deg=psi, options=options
+        )
+
+    table = _call(run)
+    if table is not None:
+        assert len(table) == len(points)
+        for (t, dt, psi), (_, row) in zip(points, table.iterrows(), strict=True):
+            numbers = all(isinstance(v, float) for v in (t, dt, psi))
+            if numbers and 10.1 <= t <= 10.35 and 0.0 <= dt <= 0.3 and abs(psi) <= 720.0:
+                assert row["status"] == 0, row["message"]  # a plausible point must run
+            if row["status"] == 0:
+                assert math.isfinite(row["R_um"]) and math.isfinite(row["min_film_thickness_um"])
+            else:
+                assert row["message"]
+
+
+@fuzz
+@given(
     current=mostly(st.floats(0.0, 2.0)),
     position=mostly(st.tuples(st.floats(-1.2e-3, 1.2e-3), st.floats(-1.2e-3, 1.2e-3))),
     velocity=mostly(st.tuples(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0))),
