@@ -39,7 +39,24 @@ pub fn settled_state(
         step_size: 0.0,
         stats: *stats,
     };
-    let result = shoot(segment, x_static, t_start, control, shooting, &mut carry);
+    let mut result = shoot(segment, x_static, t_start, control, shooting, &mut carry);
+    if let Err(MrsfdError::PeriodicOrbit { .. }) = result {
+        // Near a lightly damped resonance the one-period map contracts slowly and Newton's
+        // residual stalls at the integration noise (measured: 1e-6 scaled at 165 rad/s, 0 A,
+        // e_T = 0.5 μm, against a 1e-6 acceptance). Flows 100× tighter are smooth enough;
+        // only the orbits that failed pay for them.
+        let fine = StepControl {
+            rtol: (control.rtol / 100.0).max(1e-14),
+            atol_m: control.atol_m / 100.0,
+            ..*control
+        };
+        let first = carry.stats;
+        result = shoot(segment, x_static, t_start, &fine, shooting, &mut carry)
+            .map(|(x, iterations)| (x, iterations + shooting.max_iterations));
+        if result.is_err() {
+            carry.stats = first;
+        }
+    }
     *stats = carry.stats;
     result
 }

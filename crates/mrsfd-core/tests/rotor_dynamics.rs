@@ -156,3 +156,32 @@ fn linear_drop_is_about_40_percent_below_sudden_switch_off() {
         "sudden {sudden}, linear {linear}, reduction {reduction}"
     );
 }
+
+/// The settled orbit is found through the free-damper resonance (169.4 rad/s) with a small
+/// unbalance at 0 A, where the one-period map contracts slowly: 165 and 170 rad/s failed with
+/// "periodic orbit ... did not converge" (residual stalled at the integration noise).
+#[test]
+fn settled_orbit_through_the_free_damper_resonance() {
+    let mut model = Model::article();
+    model.rotor.unbalance_eccentricity_m = 0.5e-6;
+    for speed in [160.0, 165.0, 169.4, 170.0, 175.0] {
+        // One period from the settled state comes back to it.
+        let o = SimulationOptions {
+            record: false,
+            t_end_s: std::f64::consts::TAU / speed,
+            ..SimulationOptions::default()
+        };
+        let run = simulate(
+            &model,
+            &SpeedSchedule::Constant { speed_rad_s: speed },
+            &CurrentSchedule::Constant { current_a: 0.0 },
+            &o,
+        )
+        .unwrap_or_else(|e| panic!("{speed} rad/s: {e}"));
+        // The shooting accepts a residual of 100 rtol in units of c (1e-9 m here).
+        for i in [0, 1, 4, 5] {
+            let miss = (run.final_state[i] - run.initial_state[i]).abs();
+            assert!(miss < 2e-9, "{speed} rad/s, state {i}: {miss:e} m");
+        }
+    }
+}
