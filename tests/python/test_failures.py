@@ -55,18 +55,27 @@ def test_a_warning_for_a_disc_far_beyond_the_clearance():
         mrsfd.simulate(t_end_s=10.5, record=False)  # the article's rotor: no warning
 
 
-def test_contact_is_an_event_at_a_finite_time_and_position():
+def _beyond_stability(film_model: str) -> mrsfd.Model:
+    """Strong shaft damping, no external damping: above the critical speed the whirl grows
+    (the Jeffcott rotor's internal-damping instability)."""
     model = mrsfd.Model()
-    model = dataclasses.replace(
+    return dataclasses.replace(
         model,
-        damper=dataclasses.replace(model.damper, film_model="none"),
+        damper=dataclasses.replace(model.damper, film_model=film_model),
         rotor=dataclasses.replace(
             model.rotor, material_damping_time_s=1e-3, external_damping_n_s_per_m=0.0
         ),
     )
+
+
+def test_contact_is_an_event_at_a_finite_time_and_position():
     with pytest.raises(mrsfd.ContactError) as info:
         mrsfd.simulate(
-            model, speed=mrsfd.ConstantSpeed(250.0), initial="rest", t_end_s=60.0, record=False
+            _beyond_stability("none"),
+            speed=mrsfd.ConstantSpeed(250.0),
+            initial="rest",
+            t_end_s=60.0,
+            record=False,
         )
     message = str(info.value)
     assert "nan" not in message.lower()
@@ -74,14 +83,7 @@ def test_contact_is_an_event_at_a_finite_time_and_position():
 
 
 def test_a_runaway_is_a_solver_error_that_says_where_and_why():
-    model = mrsfd.Model()
-    model = dataclasses.replace(
-        model,
-        damper=dataclasses.replace(model.damper, film_model="rigid"),
-        rotor=dataclasses.replace(
-            model.rotor, material_damping_time_s=1e-3, external_damping_n_s_per_m=0.0
-        ),
-    )
+    model = _beyond_stability("rigid")
     with pytest.raises(mrsfd.SolverError, match="diverged at t = .*grows without bound"):
         mrsfd.simulate(
             model, speed=mrsfd.ConstantSpeed(250.0), initial="rest", t_end_s=400.0, record=False
