@@ -252,6 +252,20 @@ def test_a_batch_returns_a_status_per_point_or_a_documented_error(start, duratio
         assert (table.loc[table["status"] != 0, "message"] != "").all()
 
 
+def _search(start, edges, accuracy, budget, psi, method) -> mrsfd.OptimizationResult:
+    """A search over the first 0.1 s of the run-up (box T in [10.1, 10.3] s, ΔT in [0, 0.2] s)."""
+    options = mrsfd.SimulationOptions(t_end_s=10.3, window_s=(10.2, 10.3), record=False)
+    return mrsfd.optimize(
+        psi_deg=psi,
+        method=method,
+        start=start,
+        edges=edges,
+        accuracy=accuracy,
+        max_evaluations=budget,
+        options=options,
+    )
+
+
 @fuzz
 @given(
     start=mostly(st.tuples(st.floats(10.1, 10.3), st.floats(0.0, 0.2))),
@@ -264,20 +278,7 @@ def test_a_batch_returns_a_status_per_point_or_a_documented_error(start, duratio
 def test_optimize_gives_a_finite_optimum_or_a_documented_error(
     start, edges, accuracy, budget, psi, method
 ):
-    options = mrsfd.SimulationOptions(t_end_s=10.3, window_s=(10.2, 10.3), record=False)
-
-    def run():
-        return mrsfd.optimize(
-            psi_deg=psi,
-            method=method,
-            start=start,
-            edges=edges,
-            accuracy=accuracy,
-            max_evaluations=budget,
-            options=options,
-        )
-
-    result = _call(run)
+    result = _call(lambda: _search(start, edges, accuracy, budget, psi, method))
     if result is not None:
         assert math.isfinite(result.R_um) and math.isfinite(result.T_s)
         assert 0 < result.evaluations <= budget
@@ -296,16 +297,7 @@ def test_plausible_searches_give_a_finite_optimum_within_budget(
     start, edges, accuracy, budget, psi, method
 ):
     """Every argument plausible: the search must run (a failure here is a finding)."""
-    options = mrsfd.SimulationOptions(t_end_s=10.3, window_s=(10.2, 10.3), record=False)
-    result = mrsfd.optimize(
-        psi_deg=psi,
-        method=method,
-        start=start,
-        edges=edges,
-        accuracy=accuracy,
-        max_evaluations=budget,
-        options=options,
-    )
+    result = _search(start, edges, accuracy, budget, psi, method)
     assert math.isfinite(result.R_um) and 0 < result.evaluations <= budget
     (t_lo, dt_lo), (t_hi, dt_hi) = result.bounds
     assert t_lo <= result.T_s <= t_hi and dt_lo <= result.dT_s <= dt_hi

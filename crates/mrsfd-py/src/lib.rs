@@ -179,6 +179,26 @@ fn simulate<'py>(
     })
 }
 
+/// The model, speed and options of a batch or a search, with the call's cancel flag.
+fn run_inputs(
+    model: &Bound<'_, PyAny>,
+    speed: &Bound<'_, PyAny>,
+    options: Option<&Bound<'_, PyAny>>,
+    cancel: Option<PyRef<'_, CancelToken>>,
+) -> PyResult<(
+    mrsfd_core::Model,
+    mrsfd_core::SpeedSchedule,
+    mrsfd_core::SimulationOptions,
+)> {
+    let (m, s, mut o) = (
+        model_from(model)?,
+        speed_from(speed)?,
+        options_from(options)?,
+    );
+    o.cancel = cancel_of(cancel);
+    Ok((m, s, o))
+}
+
 /// Status codes of batch points (a failure inside a batch is a value, not an exception).
 fn status_of(e: &MrsfdError) -> i64 {
     match e {
@@ -205,12 +225,7 @@ fn evaluate_batch<'py>(
     cancel: Option<PyRef<'py, CancelToken>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     boundary(|| {
-        let (m, s, mut o) = (
-            model_from(model)?,
-            speed_from(speed)?,
-            options_from(options)?,
-        );
-        o.cancel = cancel_of(cancel);
+        let (m, s, o) = run_inputs(model, speed, options, cancel)?;
         let (t, dt, psi) = (
             start_s.as_slice()?,
             duration_s.as_slice()?,
@@ -515,12 +530,7 @@ fn optimize<'py>(
     cancel: Option<PyRef<'py, CancelToken>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     boundary(|| {
-        let (m, s, mut o) = (
-            model_from(model)?,
-            speed_from(speed)?,
-            options_from(options)?,
-        );
-        o.cancel = cancel_of(cancel);
+        let (m, s, mut o) = run_inputs(model, speed, options, cancel)?;
         if max_evaluations == 0 {
             return Err(invalid("max_evaluations", "0 (allowed: at least 1)"));
         }
