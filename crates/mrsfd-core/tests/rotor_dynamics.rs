@@ -185,3 +185,69 @@ fn settled_orbit_through_the_free_damper_resonance() {
         }
     }
 }
+
+/// Small orbits are linear: at a small unbalance the settled orbit of the nonlinear model is the
+/// synchronous response of the linear Jeffcott rotor on springs 2k_D in parallel with the two
+/// film dampers, each c_lin = π η R_D L_D³ / (2 c³) (the centred π film, docs/theory/film.md
+/// §7; η_C in place of η at 1 A while the core fills the gap). In complex form, r = y + i z
+/// about the static position: synchronous whirl sees no shaft material damping, and
+///   R_D (k + 2k_D + 2iω c_lin) = k R,   (k − mω² + iω b_P) R − k R_D = m e_T ω².
+#[test]
+fn small_orbits_match_the_linear_rotor_on_the_film_dampers() {
+    use std::f64::consts::{PI, TAU};
+    for (current, eccentricity, viscosity) in [(0.0, 0.5e-6, 0.1), (1.0, 0.02e-6, 3000.0)] {
+        let mut model = Model::article();
+        model.rotor.unbalance_eccentricity_m = eccentricity;
+        let (m, k, kd, bp) = (250.0, 13e6, 8e6, 10.0);
+        let (rd, l, c): (f64, f64, f64) = (0.075, 0.05, 1e-3);
+        let c_lin = PI * viscosity * rd * l.powi(3) / (2.0 * c.powi(3));
+        let mut worst: f64 = 0.0;
+        for speed in [150.0, 160.0, 169.4, 180.0, 200.0, 228.0, 250.0] {
+            let w: f64 = speed;
+            // |R| from the complex equations, by hand: a + ib = (k + 2k_D) + 2iωc_lin.
+            let (a, b) = (k + 2.0 * kd, 2.0 * w * c_lin);
+            let (den_re, den_im) = {
+                // k − mω² + iωb_P − k²/(a + ib)
+                let s = a * a + b * b;
+                (k - m * w * w - k * k * a / s, w * bp + k * k * b / s)
+            };
+            let linear = m * eccentricity * w * w / den_re.hypot(den_im);
+            let options = SimulationOptions {
+                t_end_s: TAU / w,
+                ..SimulationOptions::default()
+            };
+            let run = simulate(
+                &model,
+                &SpeedSchedule::Constant { speed_rad_s: w },
+                &CurrentSchedule::Constant { current_a: current },
+                &options,
+            )
+            .unwrap();
+            // The orbit's centre from its extent (samples are uneven in time), and its radius.
+            let states = &run.history.state;
+            let extent = |i: usize| {
+                let lo = states.iter().map(|x| x[i]).fold(f64::INFINITY, f64::min);
+                let hi = states
+                    .iter()
+                    .map(|x| x[i])
+                    .fold(f64::NEG_INFINITY, f64::max);
+                (0.5 * (lo + hi), 0.5 * (hi - lo))
+            };
+            let ((yc, hy), (zc, hz)) = (extent(0), extent(1));
+            let half = 0.5 * (hy + hz);
+            println!(
+                "centre ({yc:.3e}, {:.3e}) from the static position",
+                zc - model.static_disc_sag()
+            );
+            let error = (half - linear).abs() / linear;
+            println!(
+                "{current} A, {w} rad/s: orbit {half:.6e} m, linear {linear:.6e} m, {error:.2e}"
+            );
+            worst = worst.max(error);
+        }
+        assert!(
+            worst < 0.01,
+            "{current} A: worst relative difference {worst:e}"
+        );
+    }
+}
