@@ -235,13 +235,13 @@ fn small_orbits_match_the_linear_rotor_on_the_film_dampers() {
             };
             let ((yc, hy), (zc, hz)) = (extent(0), extent(1));
             let half = 0.5 * (hy + hz);
-            println!(
-                "centre ({yc:.3e}, {:.3e}) from the static position",
-                zc - model.static_disc_sag()
-            );
+            // The centre sits ~1 μm sideways of the static sag: the shaft's rotating damping
+            // acts on the static deflection (ω b_M m g / k), an offset of its own.
+            let offset = yc.hypot(zc - model.static_disc_sag());
             let error = (half - linear).abs() / linear;
             println!(
-                "{current} A, {w} rad/s: orbit {half:.6e} m, linear {linear:.6e} m, {error:.2e}"
+                "{current} A, {w} rad/s: orbit radius {half:.6e} m, linear {linear:.6e} m, \
+                 relative difference {error:.2e}, centre offset {offset:.2e} m"
             );
             worst = worst.max(error);
         }
