@@ -6,8 +6,8 @@
 //! Why a worker thread: Python runs signal handlers only on its main thread, between
 //! bytecodes; a main thread busy in Rust would see Ctrl-C only when the run ends.
 
-use crate::errors::{exceptions, internal_error, INTERRUPTED};
-use mrsfd_core::Cancel;
+use crate::errors::{exceptions, internal_error, to_py, INTERRUPTED};
+use mrsfd_core::{Cancel, MrsfdError};
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -115,4 +115,18 @@ pub fn interrupted(
     let value = err.value(py);
     let _ = value.setattr("partial", partial.map_or_else(|| py.None(), |p| p.unbind()));
     err
+}
+
+/// The value of a single run (a simulation, a passage time), or `Interrupted` if it was
+/// cancelled or a signal came, even one that arrived as the run ended: it is never lost.
+pub fn one_run<T>(py: Python<'_>, run: Finished<mrsfd_core::Result<T>>) -> PyResult<T> {
+    match run.value {
+        Err(e) if run.signal.is_some() || matches!(e, MrsfdError::Cancelled { .. }) => {
+            Err(interrupted(py, run.signal, e.to_string(), None))
+        }
+        Ok(_) if run.signal.is_some() => {
+            Err(interrupted(py, run.signal, "interrupted".into(), None))
+        }
+        other => other.map_err(to_py),
+    }
 }

@@ -9,7 +9,7 @@ mod interrupt;
 
 use convert::{current_from, model_from, model_to, options_from, speed_from};
 use errors::{boundary, exceptions, invalid, raise, to_py, NAMES, SOLVER};
-use interrupt::{cancel_of, interrupted, interruptible, CancelToken};
+use interrupt::{cancel_of, interrupted, interruptible, one_run, CancelToken};
 use mrsfd_core::error::MrsfdError;
 use mrsfd_core::linear::critical_speeds as core_critical_speeds;
 use mrsfd_core::objective::{
@@ -119,25 +119,11 @@ fn simulate<'py>(
     cancel: Option<PyRef<'py, CancelToken>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     boundary(|| {
-        let (m, s, c, mut o) = (
-            model_from(model)?,
-            speed_from(speed)?,
-            current_from(current)?,
-            options_from(options)?,
-        );
-        o.cancel = cancel_of(cancel);
+        let (m, s, o) = run_inputs(model, speed, options, cancel)?;
+        let c = current_from(current)?;
         let started = std::time::Instant::now();
         let run = interruptible(py, &o.cancel, || core_simulate(&m, &s, &c, &o))?;
-        let sim = match run.value {
-            // A signal that came as the run ended is reported all the same, never lost.
-            Err(e) if run.signal.is_some() || matches!(e, MrsfdError::Cancelled { .. }) => {
-                return Err(interrupted(py, run.signal, e.to_string(), None))
-            }
-            Ok(_) if run.signal.is_some() => {
-                return Err(interrupted(py, run.signal, "interrupted".into(), None))
-            }
-            other => other.map_err(to_py)?,
-        };
+        let sim = one_run(py, run)?;
         let wall = started.elapsed().as_secs_f64();
         let out = PyDict::new(py);
         let h = &sim.history;
@@ -179,7 +165,7 @@ fn simulate<'py>(
     })
 }
 
-/// The model, speed and options of a batch or a search, with the call's cancel flag.
+/// The model, speed and options of a call, with the call's cancel flag.
 fn run_inputs(
     model: &Bound<'_, PyAny>,
     speed: &Bound<'_, PyAny>,
@@ -598,26 +584,13 @@ fn passage_time(
     cancel: Option<PyRef<'_, CancelToken>>,
 ) -> PyResult<(f64, f64)> {
     boundary(|| {
-        let (m, s, c, mut o) = (
-            model_from(model)?,
-            speed_from(speed)?,
-            current_from(current)?,
-            options_from(options)?,
-        );
+        let (m, s, mut o) = run_inputs(model, speed, options, cancel)?;
+        let c = current_from(current)?;
         o.unbalance_phase_rad = unbalance_phase_rad("psi_deg", psi_deg).map_err(to_py)?;
-        o.cancel = cancel_of(cancel);
         let run = interruptible(py, &o.cancel, || {
             core_passage_time(&m, &s, &c, &o, [point_m.0, point_m.1], after_s)
         })?;
-        match run.value {
-            Err(e) if run.signal.is_some() || matches!(e, MrsfdError::Cancelled { .. }) => {
-                Err(interrupted(py, run.signal, e.to_string(), None))
-            }
-            Ok(_) if run.signal.is_some() => {
-                Err(interrupted(py, run.signal, "interrupted".into(), None))
-            }
-            other => other.map_err(to_py),
-        }
+        one_run(py, run)
     })
 }
 
