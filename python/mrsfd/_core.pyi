@@ -178,4 +178,13 @@ def simulate_batch(
     run_to_end: bool = True,
     cancel: CancelToken | None = None,
 ) -> dict[str, Any]: ...
+def evolution_minimize(
+    batch_fn: Any,
+    start: list[float],
+    edges: list[float],
+    accuracy: float,
+    lower: list[float],
+    upper: list[float],
+    max_evaluations: int | None = None,
+) -> dict[str, Any]: ...
 def _panic_for_test(place: str) -> None: ...

@@ -204,10 +204,17 @@ def _allowed_range(section: str, key: str) -> str:
 
 
 def _check_schedule(source: str, section: str, document: Mapping[str, Any]) -> dict[str, Any]:
-    """Types of a [speed] or [current] table: kind a string, numbers, arrays of numbers."""
+    """Types of a [speed] or [current] table: kind (and a feedback law's measured quantity) a
+    string, numbers, arrays of numbers."""
     table = dict(document[section])
     for key, value in table.items():
-        if key == "kind":
+        if key == "measured" and section == "current":
+            if not isinstance(value, str):
+                raise ConfigError(
+                    f"{source}: invalid current.measured: {_show(value)} is a "
+                    f'{_toml_type(value)} (allowed: "disc" or "journal")'
+                )
+        elif key == "kind":
             if not isinstance(value, str):
                 raise ConfigError(
                     f"{source}: invalid {section}.kind: {_show(value)} is a {_toml_type(value)} "

@@ -170,6 +170,9 @@ class MrFluid(_Section):
     relative_permeability: float = _ARTICLE["fluid"]["relative_permeability"]
     #: k_B in B = k_B μ_0 μ_MR I / h.
     damper_design_parameter: float = _ARTICLE["fluid"]["damper_design_parameter"]
+    #: τ_coil, the first-order lag of the coil current behind its command
+    #: (docs/theory/schedules.md §7); 0 is an ideal coil, as the article's.
+    coil_time_constant_s: float = _ARTICLE["fluid"]["coil_time_constant_s"]
 
 
 _SECTIONS: dict[str, type[_Section]] = {

@@ -41,6 +41,7 @@ _FLOATS = (
     "time_of_max_run_s",
     "min_film_thickness_m",
     "time_of_min_film_s",
+    "coil_energy_a2s",
     "start_time_s",
     "wall_time_s",
 )
@@ -93,6 +94,12 @@ class SimulationResult:
     #: The thinnest film anywhere on the damper circumference over the run, and when.
     min_film_thickness_m: float
     time_of_min_film_s: float
+    #: ∫ I² dt of the actual coil current over the run, A² s (docs/theory/schedules.md §8);
+    #: times the coil's resistance, the energy it dissipates.
+    coil_energy_a2s: float
+    #: (time s, level A) of every change of command a feedback law made
+    #: (docs/theory/schedules.md §6); empty for the other schedules.
+    controller_decisions: tuple[tuple[float, float], ...]
     #: The objective window [a, b].
     window_s: tuple[float, float]
     #: When the run started (the settled orbit is placed here with ``initial="periodic"``).
@@ -141,6 +148,9 @@ class SimulationResult:
             values[name] = int(raw[name])
         a, b = raw["window_s"]
         values["window_s"] = (float(a), float(b))
+        values["controller_decisions"] = tuple(
+            (float(t), float(i)) for t, i in raw["controller_decisions"]
+        )
         bad = [n for n in (*_ARRAYS, *_STATES) if np.isnan(values[n]).any()]
         bad += [n for n in (*_FLOATS, "window_s") if np.isnan(values[n]).any()]
         if bad:
@@ -185,6 +195,8 @@ class SimulationResult:
             "time_of_max_run_s": self.time_of_max_run_s,
             "min_film_thickness_um": self.min_film_thickness_m * um,
             "time_of_min_film_s": self.time_of_min_film_s,
+            "coil_energy_a2s": self.coil_energy_a2s,
+            "controller_decisions": [list(d) for d in self.controller_decisions],
             "window_s": list(self.window_s),
             "start_time_s": self.start_time_s,
             "t_end_s": self.options.t_end_s,

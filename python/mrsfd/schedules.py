@@ -28,8 +28,11 @@ __all__ = [
     "ConstantSpeed",
     "CosineRamp",
     "CurrentSchedule",
+    "FeedbackCurrent",
     "LinearCurrentRamp",
+    "PchipCurrent",
     "SpeedSchedule",
+    "SpeedTableCurrent",
     "TabulatedCurrent",
     "TabulatedSpeed",
     "current_from_dict",
@@ -49,6 +52,7 @@ class _Schedule:
     kind: ClassVar[str]
     _prefix: ClassVar[str]  # "speed" or "current", the section of the TOML and of error messages
     _tables: ClassVar[tuple[str, ...]] = ()  # the fields that are arrays
+    _names: ClassVar[tuple[str, ...]] = ()  # the fields that are names (strings)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):  # type: ignore[arg-type]
@@ -56,6 +60,9 @@ class _Schedule:
             value = getattr(self, f.name)
             if f.name in self._tables:
                 value = _as_floats(field, value)
+            elif f.name in self._names:
+                if not isinstance(value, str):
+                    raise _invalid(field, value, "a name (a string)")
             else:
                 value = _as_float(field, value)
             object.__setattr__(self, f.name, value)
@@ -87,7 +94,8 @@ class SpeedSchedule(_Schedule):
 
 
 class CurrentSchedule(_Schedule):
-    """The coil current I(t) in A: ConstantCurrent, LinearCurrentRamp, TabulatedCurrent."""
+    """The coil current I(t) in A: ConstantCurrent, LinearCurrentRamp, TabulatedCurrent,
+    PchipCurrent, SpeedTableCurrent (I(ω)), FeedbackCurrent (a sampled controller)."""
 
     _prefix = "current"
 
@@ -204,11 +212,66 @@ class TabulatedCurrent(CurrentSchedule):
     current_a: Sequence[float]
 
 
+@dataclass(frozen=True)
+class PchipCurrent(CurrentSchedule):
+    """A smooth monotone current through (time_s[i], current_a[i]): the piecewise-cubic
+    Hermite interpolant of SciPy's ``PchipInterpolator`` (no overshoot between knots, so it
+    stays within 0 ≤ I ≤ max of the knots), constant outside (docs/theory/schedules.md §4)."""
+
+    kind: ClassVar[str] = "pchip"
+    _tables = ("time_s", "current_a")
+    time_s: Sequence[float]
+    current_a: Sequence[float]
+
+
+@dataclass(frozen=True)
+class SpeedTableCurrent(CurrentSchedule):
+    """The current as a function of the measured speed, I(ω): piecewise linear through
+    (speed_rad_s[i], current_a[i]), constant outside; speeds strictly increasing
+    (docs/theory/schedules.md §5). A controller that measures speed runs it with no clock and
+    no knowledge of when the acceleration began."""
+
+    kind: ClassVar[str] = "speed_table"
+    _tables = ("speed_rad_s", "current_a")
+    speed_rad_s: Sequence[float]
+    current_a: Sequence[float]
+
+
+@dataclass(frozen=True)
+class FeedbackCurrent(CurrentSchedule):
+    """A sampled controller on the measured vibration (docs/theory/schedules.md §6).
+
+    Every ``sample_period_s`` (at k · T_s) it reads the radial displacement of the disc (or
+    of the journal, ``measured="journal"``). It starts at ``high_a``; a sample at or above
+    ``switch_down_above_m`` commands ``low_a``, a later one at or below ``switch_up_below_m``
+    (less than the first: the hysteresis band; 0 never) commands ``high_a`` again. Each change
+    of command is a ramp taking ``ramp_s`` for the full step between the levels (0: a switch).
+    """
+
+    kind: ClassVar[str] = "feedback"
+    _names = ("measured",)
+    switch_down_above_m: float
+    switch_up_below_m: float = 0.0
+    high_a: float = 1.0
+    low_a: float = 0.0
+    ramp_s: float = 0.0
+    sample_period_s: float = 1e-3
+    measured: str = "disc"
+
+
 _SPEEDS: dict[str, type[SpeedSchedule]] = {
     k.kind: k for k in (ConstantSpeed, CosineRamp, TabulatedSpeed)
 }
 _CURRENTS: dict[str, type[CurrentSchedule]] = {
-    k.kind: k for k in (ConstantCurrent, LinearCurrentRamp, TabulatedCurrent)
+    k.kind: k
+    for k in (
+        ConstantCurrent,
+        LinearCurrentRamp,
+        TabulatedCurrent,
+        PchipCurrent,
+        SpeedTableCurrent,
+        FeedbackCurrent,
+    )
 }
 
 
@@ -238,9 +301,14 @@ def _from_dict(prefix: str, kinds: Mapping[str, type[_Schedule]], data: Mapping[
             raise InvalidInputError(
                 f'unknown key {prefix}.{key} for kind "{kind}" (allowed: {allowed})'
             )
-    missing = [n for n in names if n not in fields]
+    required = [
+        f.name
+        for f in dataclasses.fields(cls)  # type: ignore[arg-type]
+        if f.default is dataclasses.MISSING
+    ]
+    missing = [n for n in required if n not in fields]
     if missing:
         raise InvalidInputError(
-            f'missing {prefix}.{missing[0]} (required for kind "{kind}": {", ".join(names)})'
+            f'missing {prefix}.{missing[0]} (required for kind "{kind}": {", ".join(required)})'
         )
     return cls(**fields)

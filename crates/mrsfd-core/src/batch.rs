@@ -31,6 +31,8 @@ pub struct RunSummary {
     /// The maximum over the whole run (a peak after the window shows here).
     pub max_radial_run: Extremum,
     pub min_film_thickness: Extremum,
+    /// ∫ I² dt of the actual coil current over the run as simulated.
+    pub coil_energy_a2s: f64,
     pub window: (f64, f64),
     pub start_time_s: f64,
     pub end_time_s: f64,
@@ -104,6 +106,7 @@ pub fn simulate_batch(runs: &[Run], run_to_end: bool, cancel: &Cancel) -> Vec<Re
                 max_radial_window: s.max_radial_window,
                 max_radial_run: s.max_radial_run,
                 min_film_thickness: s.min_film_thickness,
+                coil_energy_a2s: s.coil_energy_a2s,
                 window: s.window,
                 start_time_s: s.start_time,
                 end_time_s: o.t_end_s,

@@ -158,6 +158,9 @@ pub struct Carry {
     pub stats: SolverStats,
 }
 
+/// Where an observer ends a segment early: the time and the state there.
+pub type Stop = (f64, [f64; 6]);
+
 /// What an accepted step shows its observer: the interval and the dense output on it.
 pub struct StepView<'s> {
     pub t_prev: f64,
@@ -355,11 +358,26 @@ impl Segment<'_> {
     pub fn integrate(
         &self,
         control: &StepControl,
-        (t0, t1): (f64, f64),
+        span: (f64, f64),
         x0: [f64; 6],
         carry: &mut Carry,
         observe: &mut dyn FnMut(&StepView) -> Result<()>,
     ) -> Result<[f64; 6]> {
+        let mut go_on = |view: &StepView| observe(view).map(|()| None);
+        self.integrate_until(control, span, x0, carry, &mut go_on)
+            .map(|(_, x)| x)
+    }
+
+    /// As `integrate`, but `observe` may end the segment early at a time (t, x) inside the step
+    /// it sees (a controller's decision, read on the dense output); returns where it ended.
+    pub fn integrate_until(
+        &self,
+        control: &StepControl,
+        (t0, t1): (f64, f64),
+        x0: [f64; 6],
+        carry: &mut Carry,
+        observe: &mut dyn FnMut(&StepView) -> Result<Option<Stop>>,
+    ) -> Result<(f64, [f64; 6])> {
         let (h0, stats) = (&mut carry.step_size, &mut carry.stats);
         self.cancel.check(t0)?;
         let failure = RefCell::new(None);
@@ -394,6 +412,7 @@ impl Segment<'_> {
                 let mut t_prev = t0;
                 let mut x_prev = x0;
                 let mut taken = 0usize;
+                let mut stopped: Option<Stop>;
                 loop {
                     match solver.step() {
                         Ok(reason) => {
@@ -413,12 +432,15 @@ impl Segment<'_> {
                                     .interpolate_dy(tq)
                                     .map_or([f64::NAN; 6], |v| read_state(&v))
                             };
-                            observe(&StepView {
+                            stopped = observe(&StepView {
                                 t_prev,
                                 t,
                                 state_at: &state_at,
                                 rate_at: &rate_at,
                             })?;
+                            if stopped.is_some() {
+                                break;
+                            }
                             self.cancel.check(t)?;
                             // A failed trial before this accepted step explains nothing now.
                             failure.borrow_mut().take();
@@ -449,7 +471,7 @@ impl Segment<'_> {
                     nonlinear_failures: s.number_of_nonlinear_solver_fails as u64,
                 });
                 *h0 = solver.state().h.abs();
-                read_state(solver.state().y)
+                stopped.unwrap_or_else(|| (t1, read_state(solver.state().y)))
             }};
         }
 

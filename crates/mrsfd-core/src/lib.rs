@@ -3,6 +3,7 @@
 
 pub mod batch;
 pub mod cancel;
+pub mod controller;
 pub mod dynamics;
 pub mod error;
 pub mod film;

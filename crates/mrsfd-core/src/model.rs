@@ -89,6 +89,9 @@ pub struct MrFluid {
     pub relative_permeability: f64,
     /// k_B in B = k_B μ_0 μ_MR I / h.
     pub damper_design_parameter: f64,
+    /// τ_coil, the first-order lag of the coil current behind its command
+    /// (docs/theory/schedules.md §7); 0 is an ideal coil, as the article's.
+    pub coil_time_constant_s: f64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -124,6 +127,7 @@ impl Model {
                 yield_stress_exponent: 1.1,
                 relative_permeability: 5.0,
                 damper_design_parameter: 60.0,
+                coil_time_constant_s: 0.0,
             },
         }
     }
@@ -234,6 +238,13 @@ impl Model {
             0.0,
             1e4,
             "",
+        )?;
+        within(
+            "fluid.coil_time_constant_s",
+            f.coil_time_constant_s,
+            0.0,
+            10.0,
+            "s",
         )?;
         Ok(())
     }

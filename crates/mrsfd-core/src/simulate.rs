@@ -3,6 +3,7 @@
 //! output between steps (docs/theory/integration.md §6).
 
 use crate::cancel::Cancel;
+use crate::controller::Controller;
 use crate::dynamics::{Counters, Rotordynamics};
 use crate::error::{finite, MrsfdError, Result};
 use crate::film::FilmQuadrature;
@@ -11,7 +12,8 @@ use crate::model::{FilmModel, Model};
 use crate::periodic::{settled_state, Shooting};
 use crate::roots::falling_zero;
 use crate::schedule::{
-    piece_index, speed_at, time_in_range, CurrentPiece, CurrentSchedule, SpeedPiece, SpeedSchedule,
+    current_square_integral, piece_index, speed_at, time_in_range, CurrentPiece, CurrentSchedule,
+    SpeedPiece, SpeedSchedule,
 };
 use std::cell::Cell;
 
@@ -128,6 +130,11 @@ pub struct Simulation {
     pub max_radial_run: Extremum,
     /// Minimum film thickness c − |r_D| over the run.
     pub min_film_thickness: Extremum,
+    /// ∫ I² dt of the actual coil current over the run [start, t_end]
+    /// (docs/theory/schedules.md §8).
+    pub coil_energy_a2s: f64,
+    /// (time, level commanded) of each change a feedback law made; empty otherwise.
+    pub controller_decisions: Vec<(f64, f64)>,
     pub stats: RunStats,
 }
 
@@ -207,7 +214,7 @@ fn setup(
     let dynamics = Rotordynamics::new(model, options.quadrature)?
         .with_journal_tolerance(options.control.rtol, options.control.atol_m);
     let speed_pieces = speed.pieces();
-    let current_pieces = current.pieces();
+    let current_pieces = current.compile(&speed_pieces, model.fluid.coil_time_constant_s);
     let mut breakpoints: Vec<f64> = speed_pieces
         .iter()
         .map(|p| p.start)
@@ -224,7 +231,9 @@ fn setup(
             // The field that sets the start, named if the start is refused.
             let (t, field) = match (options.window_s, current) {
                 (Some((a, _)), _) if a < first_break => (a, "options.window_s[0]"),
-                (_, CurrentSchedule::Table { .. }) => (first_break, "current.time_s[0]"),
+                (_, CurrentSchedule::Table { .. } | CurrentSchedule::Pchip { .. }) => {
+                    (first_break, "current.time_s[0]")
+                }
                 _ => (first_break, "current.start_s"),
             };
             check_lead_in(t, field, &speed_pieces)?;
@@ -306,6 +315,23 @@ fn merge_close_times(times: &mut Vec<f64>, end: f64) {
         }
     }
     *times = merged;
+}
+
+/// New breakpoints of a feedback law into the sorted `times` after index `k`, except those
+/// past the end or closer to a time already there than the integrator resolves.
+fn insert_times(times: &mut Vec<f64>, k: usize, new: &[f64]) {
+    let end = *times.last().expect("a run has an end");
+    for &t in new {
+        if t >= end || t <= times[k] {
+            continue;
+        }
+        let at = times.partition_point(|&s| s < t);
+        let resolution = 1e3 * f64::EPSILON * t.abs();
+        let near = |i: usize| times.get(i).is_some_and(|&s| (s - t).abs() <= resolution);
+        if !(near(at) || at > 0 && near(at - 1)) {
+            times.insert(at, t);
+        }
+    }
 }
 
 impl Setup {
@@ -504,12 +530,18 @@ pub fn simulate(
     let radius = |x: &[f64; 6]| x[0].hypot(x[1]);
     let journal_radius = |x: &[f64; 6]| x[4].hypot(x[5]);
     let disc_rate = |x: &[f64; 6]| x[0] * x[2] + x[1] * x[3];
-    let record = |h: &mut History, t: f64, x: [f64; 6]| {
+    let record = |h: &mut History, t: f64, x: [f64; 6], cp: &CurrentPiece| {
         h.t.push(t);
         h.state.push(x);
-        let (sp, cp) = setup.pieces_at(t);
-        h.speed.push(sp.at(t).speed);
+        h.speed.push(speed_at(&setup.speed_pieces, t).speed);
         h.current.push(cp.at(t));
+    };
+    // The actual current: fixed, or extended by a feedback law as it decides.
+    let mut current_pieces = setup.current_pieces.clone();
+    let tau = model.fluid.coil_time_constant_s;
+    let mut controller = match current {
+        CurrentSchedule::Feedback(law) => Some(Controller::new(law, start, tau)),
+        _ => None,
     };
 
     run_peak.offer(radius(&x0), start);
@@ -518,7 +550,8 @@ pub fn simulate(
         window_peak.offer(radius(&x0), start);
     }
     if options.record {
-        record(&mut history, start, x0);
+        let cp = current_pieces[piece_index(&current_pieces, |p| p.start, start)];
+        record(&mut history, start, x0, &cp);
     }
 
     let mut x = x0;
@@ -526,10 +559,25 @@ pub fn simulate(
         step_size: 1e-5,
         stats: stats.solver,
     };
-    for pair in times.windows(2) {
-        let (a, b) = (pair[0], pair[1]);
+    let mut k = 0;
+    while k + 1 < times.len() {
+        let (a, b) = (times[k], times[k + 1]);
+        // A sample due at the segment's start reads the state there.
+        if let Some(c) = controller.as_mut() {
+            while c.due(a).is_some() {
+                if c.sample(&x) {
+                    let new = c.apply(a, &mut current_pieces);
+                    insert_times(&mut times, k, &new);
+                }
+            }
+        }
+        let b = times[k + 1].min(b);
         let mid = 0.5 * (a + b);
-        let seg = setup.segment(setup.pieces_at(mid), options, &counters, &guess);
+        let pieces = (
+            setup.speed_pieces[piece_index(&setup.speed_pieces, |p| p.start, mid)],
+            current_pieces[piece_index(&current_pieces, |p| p.start, mid)],
+        );
+        let seg = setup.segment(pieces, options, &counters, &guess);
         // By the midpoint: a window end merged with a breakpoint may sit a few ulps off.
         let in_window = mid >= window.0 && mid <= window.1;
         if in_window {
@@ -538,8 +586,28 @@ pub fn simulate(
             window_peak.offer(radius(&x), a);
         }
         let mut x_prev = x;
-        let mut observe = |view: &StepView| -> Result<()> {
-            let xb = (view.state_at)(view.t);
+        let mut decided = false;
+        let mut observe = |view: &StepView| -> Result<Option<(f64, [f64; 6])>> {
+            // A controller's sample inside the step that changes the command ends the segment
+            // there: the step is taken as far as that instant only.
+            let mut end = (view.t, None);
+            if let Some(c) = controller.as_mut() {
+                while let Some(ts) = c.due(view.t) {
+                    let xs = (view.state_at)(ts);
+                    if c.sample(&xs) {
+                        decided = true;
+                        end = (ts, Some(xs));
+                        break;
+                    }
+                }
+            }
+            let view = &StepView {
+                t_prev: view.t_prev,
+                t: end.0,
+                state_at: view.state_at,
+                rate_at: view.rate_at,
+            };
+            let xb = end.1.unwrap_or_else(|| (view.state_at)(view.t));
             let (ra, rb) = (disc_rate(&x_prev), disc_rate(&xb));
             let mut candidates = [(radius(&xb), view.t), (f64::NEG_INFINITY, 0.0)];
             if ra > 0.0 && rb < 0.0 {
@@ -590,12 +658,25 @@ pub fn simulate(
                 });
             }
             if options.record {
-                record(&mut history, view.t, xb);
+                record(&mut history, view.t, xb, &seg.current);
             }
             x_prev = xb;
-            Ok(())
+            Ok(end.1.map(|xs| (view.t, xs)))
         };
-        x = seg.integrate(&options.control, (a, b), x, &mut carry, &mut observe)?;
+        let (reached, xr) =
+            seg.integrate_until(&options.control, (a, b), x, &mut carry, &mut observe)?;
+        x = xr;
+        if decided {
+            let c = controller.as_mut().expect("only a controller decides");
+            let new = c.apply(reached, &mut current_pieces);
+            // The rest of this segment under the new command (none if the decision fell
+            // at its end, as the integrator resolves times).
+            if b - reached > 1e3 * f64::EPSILON * b.abs() {
+                times.insert(k + 1, reached);
+            }
+            insert_times(&mut times, k + 1, &new);
+        }
+        k += 1;
     }
     stats.solver = carry.stats;
 
@@ -615,6 +696,8 @@ pub fn simulate(
             value: clearance - jp.value,
             time: jp.time,
         },
+        coil_energy_a2s: current_square_integral(&current_pieces, start, options.t_end_s),
+        controller_decisions: controller.map(|c| c.decisions).unwrap_or_default(),
         stats,
     })
 }

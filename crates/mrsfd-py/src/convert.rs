@@ -4,7 +4,7 @@
 use crate::errors::{invalid, to_py};
 use mrsfd_core::integrate::Method;
 use mrsfd_core::model::{Damper, FilmModel, Model, MrFluid, Rotor};
-use mrsfd_core::schedule::{CurrentSchedule, SpeedSchedule};
+use mrsfd_core::schedule::{CurrentSchedule, Feedback, Measured, SpeedSchedule};
 use mrsfd_core::simulate::{unbalance_phase_rad, Initial, SimulationOptions};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -133,6 +133,7 @@ pub fn model_from(obj: &Bound<'_, PyAny>) -> PyResult<Model> {
         "yield_stress_exponent",
         "relative_permeability",
         "damper_design_parameter",
+        "coil_time_constant_s",
     ])?;
     let model = Model {
         rotor: Rotor {
@@ -157,6 +158,7 @@ pub fn model_from(obj: &Bound<'_, PyAny>) -> PyResult<Model> {
             yield_stress_exponent: f.f64("yield_stress_exponent")?,
             relative_permeability: f.f64("relative_permeability")?,
             damper_design_parameter: f.f64("damper_design_parameter")?,
+            coil_time_constant_s: f.f64_opt("coil_time_constant_s")?.unwrap_or(0.0),
         },
     };
     model.validate().map_err(to_py)?;
@@ -193,6 +195,7 @@ pub fn model_to<'py>(py: Python<'py>, m: &Model) -> PyResult<Bound<'py, PyDict>>
     fluid.set_item("yield_stress_exponent", m.fluid.yield_stress_exponent)?;
     fluid.set_item("relative_permeability", m.fluid.relative_permeability)?;
     fluid.set_item("damper_design_parameter", m.fluid.damper_design_parameter)?;
+    fluid.set_item("coil_time_constant_s", m.fluid.coil_time_constant_s)?;
     let out = PyDict::new(py);
     out.set_item("rotor", rotor)?;
     out.set_item("damper", damper)?;
@@ -263,10 +266,48 @@ pub fn current_from(obj: &Bound<'_, PyAny>) -> PyResult<CurrentSchedule> {
                 current_a: s.vec("current_a")?,
             }
         }
+        "pchip" => {
+            s.check_keys(&["kind", "time_s", "current_a"])?;
+            CurrentSchedule::Pchip {
+                time_s: s.vec("time_s")?,
+                current_a: s.vec("current_a")?,
+            }
+        }
+        "speed_table" => {
+            s.check_keys(&["kind", "speed_rad_s", "current_a"])?;
+            CurrentSchedule::SpeedTable {
+                speed_rad_s: s.vec("speed_rad_s")?,
+                current_a: s.vec("current_a")?,
+            }
+        }
+        "feedback" => {
+            s.check_keys(&[
+                "kind",
+                "measured",
+                "high_a",
+                "low_a",
+                "switch_down_above_m",
+                "switch_up_below_m",
+                "ramp_s",
+                "sample_period_s",
+            ])?;
+            CurrentSchedule::Feedback(Feedback {
+                measured: Measured::parse(&s.string("measured")?).map_err(to_py)?,
+                high_a: s.f64("high_a")?,
+                low_a: s.f64("low_a")?,
+                switch_down_above_m: s.f64("switch_down_above_m")?,
+                switch_up_below_m: s.f64("switch_up_below_m")?,
+                ramp_s: s.f64("ramp_s")?,
+                sample_period_s: s.f64("sample_period_s")?,
+            })
+        }
         _ => {
             return Err(invalid(
                 "current.kind",
-                &format!("{kind:?} (allowed: \"constant\", \"linear_ramp\", \"table\")"),
+                &format!(
+                    "{kind:?} (allowed: \"constant\", \"linear_ramp\", \"table\", \"pchip\", \
+                     \"speed_table\", \"feedback\")"
+                ),
             ))
         }
     };

@@ -155,6 +155,11 @@ fn simulate<'py>(
         out.set_item("time_of_max_run_s", sim.max_radial_run.time)?;
         out.set_item("min_film_thickness_m", sim.min_film_thickness.value)?;
         out.set_item("time_of_min_film_s", sim.min_film_thickness.time)?;
+        out.set_item("coil_energy_a2s", sim.coil_energy_a2s)?;
+        out.set_item(
+            "controller_decisions",
+            PyList::new(py, sim.controller_decisions.iter().map(|&(t, i)| (t, i)))?,
+        )?;
         out.set_item("window_s", PyList::new(py, [sim.window.0, sim.window.1])?)?;
         out.set_item("start_time_s", sim.start_time)?;
         out.set_item("initial_state", arr(sim.initial_state.to_vec()))?;
@@ -344,7 +349,8 @@ fn simulate_batch<'py>(
         let wall = started.elapsed().as_secs_f64();
         let mut computed = run.value.into_iter();
         let column = || vec![f64::NAN; n];
-        let (mut r, mut tr, mut rr, mut trr, mut hf, mut thf, mut w) = (
+        let (mut r, mut tr, mut rr, mut trr, mut hf, mut thf, mut w, mut energy) = (
+            column(),
             column(),
             column(),
             column(),
@@ -372,6 +378,7 @@ fn simulate_batch<'py>(
                     (rr[i], trr[i]) = (e.max_radial_run.value, e.max_radial_run.time);
                     (hf[i], thf[i]) = (e.min_film_thickness.value, e.min_film_thickness.time);
                     w[i] = e.wall_time_s;
+                    energy[i] = e.coil_energy_a2s;
                     steps[i] = e.stats.solver.steps;
                     rejected[i] = e.stats.solver.rejected_steps;
                     rhs[i] = e.stats.rhs_evaluations;
@@ -392,6 +399,7 @@ fn simulate_batch<'py>(
         out.set_item("time_of_max_run_s", trr.into_pyarray(py))?;
         out.set_item("min_film_thickness_m", hf.into_pyarray(py))?;
         out.set_item("time_of_min_film_s", thf.into_pyarray(py))?;
+        out.set_item("coil_energy_a2s", energy.into_pyarray(py))?;
         out.set_item("steps", steps.into_pyarray(py))?;
         out.set_item("rejected_steps", rejected.into_pyarray(py))?;
         out.set_item("rhs_evaluations", rhs.into_pyarray(py))?;
@@ -406,6 +414,127 @@ fn simulate_batch<'py>(
                 n - cancelled
             );
             return Err(interrupted(py, run.signal, message, Some(out.into_any())));
+        }
+        Ok(out)
+    })
+}
+
+/// An objective whose values come from a Python function of a whole batch of points
+/// (`batch_fn(points: (k, n) ndarray) -> (k,) values`, +∞ or NaN for a failed point): the
+/// design searches hand each batch to the batch simulator, which runs it in parallel.
+struct PythonBatch {
+    function: Py<PyAny>,
+    dimension: usize,
+    /// The exception the function raised (Ctrl-C's `Interrupted`, or a bug): it ends the search.
+    raised: std::sync::Mutex<Option<PyErr>>,
+}
+
+impl mrsfd_core::optimize::Objective for PythonBatch {
+    fn dimension(&self) -> usize {
+        self.dimension
+    }
+
+    fn evaluate(&self, x: &[f64]) -> mrsfd_core::Result<f64> {
+        self.evaluate_batch(&[x], &Cancel::new())
+            .pop()
+            .flatten()
+            .unwrap_or(Err(MrsfdError::Cancelled { time_s: f64::NAN }))
+    }
+
+    fn evaluate_batch(
+        &self,
+        points: &[&[f64]],
+        _cancel: &Cancel,
+    ) -> Vec<Option<mrsfd_core::Result<f64>>> {
+        if points.is_empty() {
+            return Vec::new();
+        }
+        let values = Python::attach(|py| -> PyResult<Vec<f64>> {
+            let rows: Vec<Vec<f64>> = points.iter().map(|x| x.to_vec()).collect();
+            let array = PyArray2::from_vec2(py, &rows)?;
+            let out = self.function.bind(py).call1((array,))?;
+            let values: Vec<f64> = out.extract()?;
+            if values.len() != points.len() {
+                return Err(invalid(
+                    "batch_fn",
+                    &format!("{} values for {} points", values.len(), points.len()),
+                ));
+            }
+            Ok(values)
+        });
+        match values {
+            Ok(v) => v
+                .into_iter()
+                .map(|value| {
+                    Some(if value.is_nan() {
+                        Ok(f64::INFINITY)
+                    } else {
+                        Ok(value)
+                    })
+                })
+                .collect(),
+            Err(e) => {
+                *self.raised.lock().expect("not poisoned") = Some(e);
+                vec![None; points.len()]
+            }
+        }
+    }
+}
+
+/// The article's evolution method (docs/theory/objective.md §3) in n variables on a Python
+/// batch function: one call per iteration's centre and 2ⁿ corners. Returns the best point,
+/// its value, the evaluations and why it stopped; an exception of `batch_fn` is raised again
+/// with the result so far in its `partial`.
+#[pyfunction]
+#[pyo3(signature = (batch_fn, start, edges, accuracy, lower, upper, max_evaluations=None))]
+#[allow(clippy::too_many_arguments)]
+fn evolution_minimize<'py>(
+    py: Python<'py>,
+    batch_fn: Py<PyAny>,
+    start: Vec<f64>,
+    edges: Vec<f64>,
+    accuracy: f64,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    max_evaluations: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    boundary(|| {
+        let solver = EvolutionMethod::new(EvolutionOptions {
+            start: start.clone(),
+            edges,
+            accuracy,
+        })
+        .map_err(to_py)?;
+        let objective = PythonBatch {
+            function: batch_fn,
+            dimension: start.len(),
+            raised: std::sync::Mutex::new(None),
+        };
+        let bounds = Bounds::new(lower, upper).map_err(to_py)?;
+        let mut executor = Executor::new(&objective, solver).bounds(bounds);
+        if let Some(n) = max_evaluations {
+            executor = executor.max_evaluations(n);
+        }
+        let r = executor.run().map_err(to_py)?;
+        let out = PyDict::new(py);
+        match &r.best {
+            Some(b) => {
+                out.set_item("x", b.x.clone())?;
+                out.set_item("value", b.value)?;
+            }
+            None => {
+                out.set_item("x", py.None())?;
+                out.set_item("value", f64::INFINITY)?;
+            }
+        }
+        out.set_item("uncertainty", r.uncertainty.clone())?;
+        out.set_item("evaluations", r.evaluations)?;
+        out.set_item("cache_hits", r.cache_hits)?;
+        out.set_item("iterations", r.iterations.len())?;
+        out.set_item("termination", r.termination.as_str())?;
+        if let Some(e) = objective.raised.lock().expect("not poisoned").take() {
+            let _ = e.value(py).setattr("partial", &out);
+            return Err(e);
         }
         Ok(out)
     })
@@ -878,6 +1007,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(passage_time, m)?)?;
     m.add_function(wrap_pyfunction!(frequency_response, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(evolution_minimize, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

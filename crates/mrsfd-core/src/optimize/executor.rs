@@ -6,7 +6,6 @@
 use super::{Bounds, Evaluation, Interrupt, Objective, Solver, Status, Step, Termination};
 use crate::cancel::Cancel;
 use crate::error::{MrsfdError, Result};
-use rayon::prelude::*;
 use std::collections::HashMap;
 
 /// Cache key: the coordinates' bit patterns (−0 folded onto +0). Exact on purpose: the solvers
@@ -110,14 +109,14 @@ impl<'a> Evaluator<'a> {
 
         let objective = self.objective;
         let cancel = self.cancel;
-        let values: Vec<Option<Evaluation>> = todo
-            .par_iter()
-            .map(|&i| {
-                if cancel.is_cancelled() {
-                    return None;
-                }
+        let xs: Vec<&[f64]> = todo.iter().map(|&i| points[i].as_slice()).collect();
+        let values: Vec<Option<Evaluation>> = objective
+            .evaluate_batch(&xs, cancel)
+            .into_iter()
+            .zip(&xs)
+            .map(|(v, x)| {
                 // A run stopped by the flag is not a failed point: it was never finished.
-                let e = evaluate_one(objective, &points[i]);
+                let e = evaluation(v?, x);
                 match e.status {
                     Status::Failed(MrsfdError::Cancelled { .. }) => None,
                     _ => Some(e),
@@ -167,9 +166,9 @@ impl<'a> Evaluator<'a> {
     }
 }
 
-/// One objective call; an error or a non-finite value becomes a failed point worth +∞.
-fn evaluate_one(objective: &dyn Objective, x: &[f64]) -> Evaluation {
-    let (value, status) = match objective.evaluate(x) {
+/// One objective value; an error or a non-finite value becomes a failed point worth +∞.
+fn evaluation(value: Result<f64>, x: &[f64]) -> Evaluation {
+    let (value, status) = match value {
         Ok(v) if v.is_finite() => (v, Status::Ok),
         Ok(v) => (
             f64::INFINITY,

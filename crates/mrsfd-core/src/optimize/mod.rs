@@ -32,7 +32,9 @@ pub use evolution::{EvolutionIteration, EvolutionMethod, EvolutionOptions, Evolu
 pub use executor::{Evaluator, Executor, Observer, OptimizationResult, Progress};
 pub use nelder_mead::{NelderMead, NelderMeadIteration, NelderMeadOperation, NelderMeadOptions};
 
+use crate::cancel::Cancel;
 use crate::error::{MrsfdError, Result};
+use rayon::prelude::*;
 
 /// A function to minimize. One evaluation is one expensive simulation, so the executor calls it
 /// from several threads at once (hence `Sync`) and never twice at the same point.
@@ -42,6 +44,17 @@ pub trait Objective: Sync {
     /// The value at `x` (`x.len() == dimension()`). An `Err` is recorded as a failed point and
     /// counts as +∞; it never aborts the search.
     fn evaluate(&self, x: &[f64]) -> Result<f64>;
+
+    /// The values at a batch of new points, in order; `None` for a point left unfinished
+    /// because `cancel` was raised. The default runs `evaluate` on each point in parallel; an
+    /// objective that evaluates a whole batch better at once (a Python function handing it to
+    /// the batch simulator) overrides this.
+    fn evaluate_batch(&self, points: &[&[f64]], cancel: &Cancel) -> Vec<Option<Result<f64>>> {
+        points
+            .par_iter()
+            .map(|x| (!cancel.is_cancelled()).then(|| self.evaluate(x)))
+            .collect()
+    }
 }
 
 /// A box `lower ≤ x ≤ upper` (inclusive). Points outside are not evaluated and count as +∞.
