@@ -51,6 +51,7 @@ nav:
       - Nonlinear frequency response: theory/frequency-response.md
   - Tutorial: tutorial.md
   - Sweeps and landscapes: sweeps.md
+  - Schedule design: design.md
   - Reference:
       - Command line: reference/cli.md
       - Python API: reference/python.md
