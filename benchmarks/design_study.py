@@ -105,6 +105,45 @@ def optimizer_comparison(budget):
     return rows
 
 
+def extras(scale):
+    """Item 6 of the issue and the objective over the whole run: the quasi-static I*(ω) start
+    against the optimized speed law, and the pwl design through the 20 ms coil again with the
+    peak over the whole run as its objective (the window's optimum has a later, larger peak)."""
+    rows = []
+    r = design("speed", knots=3, method="cma", max_evaluations=max(20, int(400 * scale)), seed=1)
+    rows.append(
+        {
+            "what": "speed law: quasi-static start vs optimized",
+            "quasi_static_R_um": r.quasi_static.R_um,
+            "optimized_R_um": r.R_um,
+            "quasi_static_schedule": r.quasi_static.schedule.to_dict(),
+            "optimized_schedule": r.schedule.to_dict(),
+        }
+    )
+    print(f"quasi-static {r.quasi_static.R_um:.3f} μm, optimized {r.R_um:.3f} μm", flush=True)
+    for objective in ("window", "run"):
+        r = design(
+            "pwl",
+            knots=3,
+            method="cma",
+            objective=objective,
+            coil_time_constant_s=0.02,
+            max_evaluations=max(20, int(400 * scale)),
+            seed=1,
+        )
+        rows.append(
+            {
+                "what": f"pwl, 20 ms coil, objective {objective}",
+                "R_um": r.R_um,
+                "R_run_um": r.R_run_um,
+                "evaluations": r.evaluations,
+                "schedule": r.schedule.to_dict(),
+            }
+        )
+        print(f"objective {objective}: R {r.R_um:.3f}, run {r.R_run_um:.3f} μm", flush=True)
+    return rows
+
+
 def figure(schedules, path):
     fig, (ax_i, ax_r) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     base = mrsfd.Config.article()
@@ -135,10 +174,16 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="benchmarks/results/design_study")
     parser.add_argument("--quick", action="store_true", help="a tenth of every budget")
+    parser.add_argument(
+        "--extras-only", action="store_true", help="only the quasi-static and whole-run rows"
+    )
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     scale = 0.1 if args.quick else 1.0
+    if args.extras_only:
+        (out / "extras.json").write_text(json.dumps(extras(scale), indent=1, default=str))
+        return
     rows, schedules = [], []
     for robust, label in ((None, "psi240"), (SIX, "robust6"), (SIX_TA, "robust18")):
         for tau in (0.0, 0.02):
@@ -163,6 +208,7 @@ def main():
         if s["design"] == "psi240" and s["coil_time_constant_s"] == 0.0 and s["family"] != "linear"
     ]
     figure(best, out / "schedules.png")
+    (out / "extras.json").write_text(json.dumps(extras(scale), indent=1, default=str))
 
 
 if __name__ == "__main__":

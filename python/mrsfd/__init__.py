@@ -67,8 +67,11 @@ _EXPORTS = {
     "ConstantSpeed": "mrsfd.schedules",
     "CosineRamp": "mrsfd.schedules",
     "CurrentSchedule": "mrsfd.schedules",
+    "FeedbackCurrent": "mrsfd.schedules",
     "LinearCurrentRamp": "mrsfd.schedules",
+    "PchipCurrent": "mrsfd.schedules",
     "SpeedSchedule": "mrsfd.schedules",
+    "SpeedTableCurrent": "mrsfd.schedules",
     "TabulatedCurrent": "mrsfd.schedules",
     "TabulatedSpeed": "mrsfd.schedules",
     "Initial": "mrsfd.simulation",
@@ -141,8 +144,11 @@ if TYPE_CHECKING:  # the names for type checkers and IDEs (`X as X`: re-exported
     from mrsfd.schedules import ConstantSpeed as ConstantSpeed
     from mrsfd.schedules import CosineRamp as CosineRamp
     from mrsfd.schedules import CurrentSchedule as CurrentSchedule
+    from mrsfd.schedules import FeedbackCurrent as FeedbackCurrent
     from mrsfd.schedules import LinearCurrentRamp as LinearCurrentRamp
+    from mrsfd.schedules import PchipCurrent as PchipCurrent
     from mrsfd.schedules import SpeedSchedule as SpeedSchedule
+    from mrsfd.schedules import SpeedTableCurrent as SpeedTableCurrent
     from mrsfd.schedules import TabulatedCurrent as TabulatedCurrent
     from mrsfd.schedules import TabulatedSpeed as TabulatedSpeed
     from mrsfd.simulation import Initial as Initial

@@ -1438,7 +1438,7 @@ def _add_design_parser(commands: Any) -> None:
         "--max-rate",
         type=_finite_float,
         metavar="A_PER_S",
-        help="bound |dI/dt| of the knot families (none)",
+        help="bound |dI/dt| by construction (knot gaps, feedback ramp; none)",
     )
     de.add_argument(
         "--max-evaluations", type=_positive_int, metavar="N", help="candidate budget (200)"

@@ -244,8 +244,10 @@ class FeedbackCurrent(CurrentSchedule):
     Every ``sample_period_s`` (at k · T_s) it reads the radial displacement of the disc (or
     of the journal, ``measured="journal"``). It starts at ``high_a``; a sample at or above
     ``switch_down_above_m`` commands ``low_a``, a later one at or below ``switch_up_below_m``
-    (less than the first: the hysteresis band; 0 never) commands ``high_a`` again. Each change
-    of command is a ramp taking ``ramp_s`` for the full step between the levels (0: a switch).
+    (less than the first: the hysteresis band; 0 never) commands ``high_a`` again; with
+    ``peak_hold_revolutions`` > 0 it compares the peak of its samples over that many revolutions
+    instead of each sample. Each change of command is a ramp taking ``ramp_s`` for the full
+    step between the levels (0: a switch).
     """
 
     kind: ClassVar[str] = "feedback"
@@ -257,6 +259,11 @@ class FeedbackCurrent(CurrentSchedule):
     ramp_s: float = 0.0
     sample_period_s: float = 1e-3
     measured: str = "disc"
+    #: The amplitude compared: the peak of the samples over this many revolutions (0: each
+    #: sample alone). The disc's radius swings within a revolution around its static sag, so
+    #: a law on the instantaneous sample chatters; a one-revolution hold is what a vibration
+    #: monitor shows.
+    peak_hold_revolutions: float = 0.0
 
 
 _SPEEDS: dict[str, type[SpeedSchedule]] = {

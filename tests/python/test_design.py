@@ -12,7 +12,6 @@ import sys
 import mrsfd
 import numpy as np
 import pytest
-from mrsfd import _core
 from mrsfd.batch import run_batch
 from mrsfd.design import (
     evaluate_schedule,
@@ -21,44 +20,11 @@ from mrsfd.design import (
     minimize,
     parse_robust,
 )
-from mrsfd.design.objective import Case, DesignObjective, commanded_energy
+from mrsfd.design.objective import Case, DesignObjective
 from mrsfd.design.quasi_static import reduce_knots
 
 RUN_UP = mrsfd.CosineRamp.article_run_up()
-HAS_EVOLUTION = hasattr(_core, "evolution_minimize")
-
-
-def _has_cma() -> bool:
-    try:
-        import cma  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-def _method_params() -> list:
-    marks = {
-        "evolution": pytest.mark.skipif(
-            not HAS_EVOLUTION, reason="needs _core.evolution_minimize (a core rebuild)"
-        ),
-        "cma": pytest.mark.skipif(not _has_cma(), reason="needs the cma package"),
-    }
-    return [
-        pytest.param(m, marks=marks.get(m, ()))
-        for m in ("evolution", "nelder-mead", "direct", "cma")
-    ]
-
-
-def _supports(schedule_name: str, **fields) -> bool:
-    """The core of this build runs the schedule kind (the Python class exists and validates)."""
-    cls = getattr(mrsfd.schedules, schedule_name, None)
-    if cls is None:
-        return False
-    try:
-        cls(**fields)
-    except mrsfd.InvalidInputError:
-        return False
-    return True
+METHODS = ("evolution", "nelder-mead", "direct", "cma")
 
 
 # ---- optimizers on test functions, through the batch interface -------------------------------
@@ -73,7 +39,7 @@ def quadratic(points: np.ndarray) -> np.ndarray:
     return np.sum(((points - CENTRE) / (UPPER - LOWER)) ** 2, axis=1) * 100.0
 
 
-@pytest.mark.parametrize("method", _method_params())
+@pytest.mark.parametrize("method", METHODS)
 def test_each_optimizer_finds_the_minimum_of_a_shifted_quadratic(method):
     batches: list[int] = []
 
@@ -94,9 +60,7 @@ def test_each_optimizer_finds_the_minimum_of_a_shifted_quadratic(method):
 
 # The simplex methods stop on the simplex size (docs/theory/objective.md §5), which in
 # Rosenbrock's curved valley comes before the minimum: only the global ones are held to it.
-@pytest.mark.parametrize(
-    "method", [p for p in _method_params() if p.values[0] in ("direct", "cma")]
-)
+@pytest.mark.parametrize("method", ["direct", "cma"])
 def test_global_optimizers_on_rosenbrock_in_a_box(method):
     def rosenbrock(points: np.ndarray) -> np.ndarray:
         x, y = np.atleast_2d(points).T
@@ -179,16 +143,13 @@ def test_pwl_family_runs_exactly_as_the_equivalent_table_and_the_linear_drop():
     table = run_batch([base.replace(current=s) for s in runs], run_to_end=False)
     assert (table["status"] == 0).all()
     r = table["R_um"].to_numpy()
-    assert r[0] == r[1]  # the same schedule: bit for bit
+    # The family's knots are the table's: the same breakpoints, the same bits.
+    assert runs[0] == runs[1] and r[0] == r[1]
     # The same current with the same breakpoints: the same R to 1e-9 (an extra knot on the
     # line would restart the integrator there and move R by ~1e-8 relative).
     assert r[2] == pytest.approx(r[3], rel=1e-9)
 
 
-@pytest.mark.skipif(
-    not _supports("PchipCurrent", time_s=[10.0, 11.0], current_a=[1.0, 0.0]),
-    reason="needs the core's pchip current kind",
-)
 def test_pchip_through_collinear_knots_is_the_table_through_them():
     pchip = make_family("pchip", RUN_UP, knots=3)
     x = pchip.start()  # the article's optimum through three equal steps: collinear knots
@@ -226,8 +187,6 @@ def test_speed_family_box_is_the_run_up_range_and_its_rate_bound_uses_the_peak_a
 
 def test_feedback_family_maps_thresholds_in_micrometres():
     family = make_family("feedback", RUN_UP, sample_period_s=2e-3)
-    if not hasattr(mrsfd.schedules, "FeedbackCurrent"):
-        pytest.skip("needs the core's feedback current kind")
     s = family.schedule([320.0, 500.0, 0.2])  # a band wider than the threshold: never back
     assert s.switch_down_above_m == pytest.approx(320e-6)
     assert s.switch_up_below_m == 0.0
@@ -333,11 +292,7 @@ def test_the_robust_worst_case_is_no_less_than_each_case():
 
 def test_coil_energy_of_the_drop():
     drop = mrsfd.LinearCurrentRamp.drop(10.5, 0.6)
-    # 1 A from 9.2 s to 10.5 s, then (1 - s)² over 0.6 s: 1.3 + 0.2
-    assert commanded_energy(drop, 9.2, 13.0) == pytest.approx(1.5)
-    assert commanded_energy(mrsfd.LinearCurrentRamp.drop(10.5, 0.0), 9.2, 13.0) == (
-        pytest.approx(1.3)
-    )
+    # 1 A from 9.2 s to 10.5 s, then (1 - s)² over 0.6 s: 1.3 + 0.2 (by hand, below)
     table = run_batch(
         [
             mrsfd.Config.article().replace(
@@ -484,10 +439,6 @@ def test_ctrl_c_in_the_batch_ends_the_design_with_the_best_so_far(monkeypatch):
     assert partial.value == partial.history["value"].min()
 
 
-@pytest.mark.skipif(
-    not _supports("SpeedTableCurrent", speed_rad_s=[150.0, 250.0], current_a=[1.0, 0.0]),
-    reason="needs the core's speed_table current kind",
-)
 def test_the_speed_family_switches_at_the_same_speeds_whatever_t_a():
     family = make_family("speed", RUN_UP, knots=1)
     schedule = family.schedule([195.0, 5.0, 0.0])  # 1 A until 195 rad/s, 0 A from 200 rad/s
@@ -499,3 +450,54 @@ def test_the_speed_family_switches_at_the_same_speeds_whatever_t_a():
         full = run.omega_rad_s < 195.0 - 1e-9
         off = run.omega_rad_s > 200.0 + 1e-9
         assert np.allclose(run.current_a[full], 1.0) and np.allclose(run.current_a[off], 0.0)
+
+
+def test_a_rate_bound_holds_for_the_pchip_cubic_not_only_its_secants():
+    from scipy.interpolate import PchipInterpolator
+
+    family = make_family("pchip", RUN_UP, knots=3, max_rate_a_per_s=2.0)
+    # Knots that a secant bound alone lets the cubic overshoot in slope (measured 2.64 A/s).
+    x = [10.3, 0.001, 0.9, 0.001, 0.1, 0.001, 0.0]
+    t, i = family.knot_points(x)
+    fine = np.linspace(t[0], t[-1], 20001)
+    slope = np.abs(np.gradient(PchipInterpolator(t, i)(fine), fine))
+    assert slope.max() <= 2.0 + 1e-6
+
+
+def test_the_speed_familys_rate_bound_holds_on_the_shortest_run_up_of_a_robust_set():
+    robust = {"t_a_s": [0.8, 1.2]}
+    config = mrsfd.Config.article()
+    result = mrsfd.design.design(
+        "speed",
+        knots=1,
+        method="nelder-mead",
+        max_evaluations=3,
+        max_rate_a_per_s=5.0,
+        robust=robust,
+        start=[190.0, 0.1, 0.0],
+    )
+    w = np.asarray(result.schedule.speed_rad_s)
+    i = np.asarray(result.schedule.current_a)
+    fastest = math.pi * 100.0 / (2.0 * 0.8)  # max dω/dt of the 0.8 s run-up
+    assert np.all(np.abs(np.diff(i)) / np.diff(w) * fastest <= 5.0 + 1e-9)
+    assert config.speed.duration_s == 1.0
+
+
+def test_a_feedback_design_is_valid_everywhere_in_its_box_and_keeps_the_rate_bound():
+    family = make_family("feedback", RUN_UP, max_rate_a_per_s=4.0)
+    assert family.lower[2] == pytest.approx(0.25)  # 1 A at 4 A/s
+    for corner in (family.lower, family.upper, (family.lower + family.upper) / 2):
+        s = family.schedule(corner)
+        assert s.switch_up_below_m < s.switch_down_above_m
+    with pytest.raises(mrsfd.InvalidInputError, match="max_rate_a_per_s"):
+        make_family("feedback", RUN_UP, max_rate_a_per_s=0.1)
+
+
+def test_a_speed_law_runs_a_run_down_at_its_own_speeds():
+    law = mrsfd.SpeedTableCurrent(speed_rad_s=[170.0, 190.0], current_a=[1.0, 0.0])
+    down = mrsfd.Config.article().replace(speed=RUN_UP.mirrored(), current=law)
+    run = down.simulate(record=True)
+    np.testing.assert_allclose(
+        run.current_a, np.interp(run.omega_rad_s, [170.0, 190.0], [1.0, 0.0]), atol=1e-12
+    )
+    assert run.current_a[0] == 0.0 and run.current_a[-1] == 1.0

@@ -3,6 +3,7 @@
 //! output, and each change of command becomes new current pieces from that instant on.
 
 use crate::schedule::{lagged, piece_index, CurrentPiece, Feedback};
+use std::collections::VecDeque;
 
 /// The law's state during one run.
 #[derive(Debug, Clone)]
@@ -15,6 +16,8 @@ pub struct Controller {
     next_sample: f64,
     /// The commanded current, before the coil lag.
     command: Vec<CurrentPiece>,
+    /// (time, measured) of the samples inside the peak hold.
+    held: VecDeque<(f64, f64)>,
     /// (time, level commanded) of every change.
     pub decisions: Vec<(f64, f64)>,
 }
@@ -28,6 +31,7 @@ impl Controller {
             low: false,
             next_sample: (start / law.sample_period_s).ceil(),
             command: vec![CurrentPiece::flat(f64::NEG_INFINITY, law.high_a)],
+            held: VecDeque::new(),
             decisions: Vec::new(),
         }
     }
@@ -38,10 +42,21 @@ impl Controller {
         (ts <= t).then_some(ts)
     }
 
-    /// Read the sample due now; true if the command changes there (hysteresis).
-    pub fn sample(&mut self, x: &[f64; 6]) -> bool {
+    /// Read the sample due now at rotor speed `speed`; true if the command changes there
+    /// (hysteresis on the held amplitude).
+    pub fn sample(&mut self, x: &[f64; 6], speed: f64) -> bool {
+        let t = self.next_sample * self.law.sample_period_s;
         self.next_sample += 1.0;
-        let amplitude = self.law.measured.of(x);
+        let hold = self.law.peak_hold_revolutions * std::f64::consts::TAU / speed.abs();
+        self.held.push_back((t, self.law.measured.of(x)));
+        while self.held.front().is_some_and(|&(ts, _)| ts < t - hold) {
+            self.held.pop_front();
+        }
+        let amplitude = self
+            .held
+            .iter()
+            .map(|&(_, v)| v)
+            .fold(f64::NEG_INFINITY, f64::max);
         let change = if self.low {
             amplitude <= self.law.switch_up_below_m
         } else {

@@ -101,9 +101,10 @@ impl Measured {
 }
 
 /// Hysteresis switching of the current by the sampled vibration amplitude
-/// (docs/theory/schedules.md §6): the controller starts at `high_a`, commands `low_a` once a
-/// sample reaches `switch_down_above_m` and `high_a` again once one falls to
-/// `switch_up_below_m`; each change of command is a ramp at |high − low| / `ramp_s`.
+/// (docs/theory/schedules.md §6): the controller starts at `high_a`, commands `low_a` once the
+/// amplitude (the peak of the samples over the last `peak_hold_revolutions`) reaches
+/// `switch_down_above_m` and `high_a` again once it falls to `switch_up_below_m`; each change of
+/// command is a ramp at |high − low| / `ramp_s`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Feedback {
     pub measured: Measured,
@@ -116,6 +117,9 @@ pub struct Feedback {
     pub ramp_s: f64,
     /// The controller samples at k · `sample_period_s`.
     pub sample_period_s: f64,
+    /// The amplitude the law compares: the largest sample over the last this many revolutions
+    /// (a peak hold, as a vibration monitor shows it); 0 is the instantaneous sample.
+    pub peak_hold_revolutions: f64,
 }
 
 impl SpeedSchedule {
@@ -408,6 +412,13 @@ impl Feedback {
             1e-6,
             10.0,
             "s",
+        )?;
+        within(
+            "current.peak_hold_revolutions",
+            self.peak_hold_revolutions,
+            0.0,
+            100.0,
+            "revolutions",
         )
     }
 

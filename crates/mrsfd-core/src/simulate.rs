@@ -565,7 +565,7 @@ pub fn simulate(
         // A sample due at the segment's start reads the state there.
         if let Some(c) = controller.as_mut() {
             while c.due(a).is_some() {
-                if c.sample(&x) {
+                if c.sample(&x, speed_at(&setup.speed_pieces, a).speed) {
                     let new = c.apply(a, &mut current_pieces);
                     insert_times(&mut times, k, &new);
                 }
@@ -594,7 +594,7 @@ pub fn simulate(
             if let Some(c) = controller.as_mut() {
                 while let Some(ts) = c.due(view.t) {
                     let xs = (view.state_at)(ts);
-                    if c.sample(&xs) {
+                    if c.sample(&xs, seg.speed.at(ts).speed) {
                         decided = true;
                         end = (ts, Some(xs));
                         break;

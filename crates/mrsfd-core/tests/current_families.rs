@@ -252,6 +252,7 @@ fn feedback(threshold_m: f64) -> Feedback {
         switch_up_below_m: 0.0,
         ramp_s: 0.3,
         sample_period_s: 1e-3,
+        peak_hold_revolutions: 0.0,
     }
 }
 
@@ -421,6 +422,13 @@ fn knots_out_of_order_or_out_of_range_are_named() {
             }),
             "current.sample_period_s",
         ),
+        (
+            CurrentSchedule::Feedback(Feedback {
+                peak_hold_revolutions: -1.0,
+                ..feedback(300e-6)
+            }),
+            "current.peak_hold_revolutions",
+        ),
     ];
     for (schedule, field) in bad {
         match schedule.validate() {
@@ -451,4 +459,32 @@ fn speed_law_pieces_cover_the_whole_run_up() {
         let expected = 1.0 - (w - 150.0) / 100.0;
         assert!((current_at(&pieces, t) - expected).abs() < 1e-12, "t = {t}");
     }
+}
+
+/// The disc's radius swings within each revolution about its static sag, so a narrow band on
+/// the instantaneous sample chatters (a decision every half revolution); a one-revolution peak
+/// hold compares the amplitude a vibration monitor shows and decides a few times only, first at
+/// the same instant (the hold starts empty, so the first crossing is the sample's own).
+#[test]
+fn a_peak_hold_stops_a_narrow_band_from_chattering() {
+    let speed = SpeedSchedule::article_run_up();
+    let decisions = |hold: f64| {
+        let law = CurrentSchedule::Feedback(Feedback {
+            switch_up_below_m: 250e-6,
+            ramp_s: 0.0,
+            peak_hold_revolutions: hold,
+            ..feedback(300e-6)
+        });
+        let o = SimulationOptions {
+            t_end_s: 12.0,
+            ..options()
+        };
+        simulate(&Model::article(), &speed, &law, &o)
+            .unwrap()
+            .controller_decisions
+    };
+    let (instant, held) = (decisions(0.0), decisions(1.0));
+    assert!(instant.len() > 40, "{}", instant.len());
+    assert!(held.len() < 20, "{}", held.len());
+    assert_eq!(instant[0].0, held[0].0);
 }

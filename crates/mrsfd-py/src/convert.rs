@@ -290,6 +290,7 @@ pub fn current_from(obj: &Bound<'_, PyAny>) -> PyResult<CurrentSchedule> {
                 "switch_up_below_m",
                 "ramp_s",
                 "sample_period_s",
+                "peak_hold_revolutions",
             ])?;
             CurrentSchedule::Feedback(Feedback {
                 measured: Measured::parse(&s.string("measured")?).map_err(to_py)?,
@@ -299,6 +300,7 @@ pub fn current_from(obj: &Bound<'_, PyAny>) -> PyResult<CurrentSchedule> {
                 switch_up_below_m: s.f64("switch_up_below_m")?,
                 ramp_s: s.f64("ramp_s")?,
                 sample_period_s: s.f64("sample_period_s")?,
+                peak_hold_revolutions: s.f64_opt("peak_hold_revolutions")?.unwrap_or(0.0),
             })
         }
         _ => {

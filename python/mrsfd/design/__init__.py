@@ -113,7 +113,8 @@ def design(
         τ_coil, the lag of the actual current behind the commanded one; None keeps the
         configuration's (0, the ideal coil, for the article's).
     max_rate_a_per_s
-        A bound on |dI/dt| kept by the knot families by construction; None: none.
+        A bound on |dI/dt| kept by construction (the knot families stretch their gaps, the
+        feedback law slows its ramp; the linear family refuses it); None: none.
     max_evaluations, seed
         The budget of candidates (each one run per case) and CMA-ES's seed.
     config
@@ -143,6 +144,8 @@ def design(
         raise _invalid("article", article, '"evaluate" or "optimize"')
     config = Config.article() if config is None else _of_type("config", config, Config)
     config = coil_model(config, coil_time_constant_s)
+    cases = robust_cases(robust, config)
+    durations = [c.t_a_s for c in cases if c.t_a_s is not None]
     fam = make_family(
         family,
         config.speed,
@@ -151,8 +154,8 @@ def design(
         max_rate_a_per_s=max_rate_a_per_s,
         measured=measured,
         sample_period_s=sample_period_s,
+        shortest_duration_s=min(durations) if durations else None,
     )
-    cases = robust_cases(robust, config)
     goal = DesignObjective(
         fam,
         config,
@@ -211,12 +214,21 @@ def design(
     reports = [best_schedule, _article_drop(config)]
     how = "evaluated"
     if article == "optimize":
-        drop = _optimize_article(config, goal, method, max_evaluations, seed)
+        try:
+            drop = _optimize_article(config, goal, method, max_evaluations, seed)
+        except Interrupted as exc:
+            exc.partial = _partial(fam, search, goal, config, method, settings, started)
+            raise
         reports[1] = drop
         how = f"optimized by {method}"
     if quasi is not None:
         reports.append(quasi)
-    evaluated = evaluate_schedules(reports, fam, config, goal, cases)
+    try:
+        evaluated = evaluate_schedules(reports, fam, config, goal, cases)
+    except Interrupted as exc:
+        # Ctrl-C during the report: the finished search is kept as a partial result.
+        exc.partial = _partial(fam, search, goal, config, method, settings, started)
+        raise
     best_report, article_report = evaluated[0], evaluated[1]
     return DesignResult(
         family=fam.name,
@@ -242,7 +254,10 @@ def _coil_tau(config: Config) -> float:
 
 
 def _article_drop(config: Config) -> CurrentSchedule:
-    return LinearCurrentRamp.drop(*ARTICLE_OPTIMUM)
+    """The article's optimum drop, placed on this run-up as on the article's (t₀ = 10.2 s)."""
+    t, dt = ARTICLE_OPTIMUM
+    t0 = getattr(config.speed, "start_s", 10.2)
+    return LinearCurrentRamp.drop(t - 10.2 + t0, dt)
 
 
 def _optimize_article(
@@ -310,9 +325,9 @@ def _report(
 ) -> ScheduleReport:
     um_inf = math.inf
 
-    def measures(r: pd.Series, config: Config) -> dict[str, Any]:
+    def measures(r: pd.Series) -> dict[str, Any]:
         ok = int(r["status"]) == 0
-        energy = goal.energy(r, schedule, config, run_to_end=True) if ok else math.nan
+        energy = float(r["coil_energy_a2s"]) if ok else math.nan
         window = float(r["R_um"]) if ok else um_inf
         run = float(r["R_run_um"]) if ok else um_inf
         peak = window if goal.objective == "window" else run
@@ -326,9 +341,9 @@ def _report(
             "error": str(r["error"]),
         }
 
-    first = measures(rows.iloc[0], configs[0])
+    first = measures(rows.iloc[0])
     table = pd.DataFrame(
-        [{**c.to_dict(), **measures(rows.iloc[k + 1], configs[k + 1])} for k, c in enumerate(cases)]
+        [{**c.to_dict(), **measures(rows.iloc[k + 1])} for k, c in enumerate(cases)]
     )
     return ScheduleReport(
         schedule=schedule,

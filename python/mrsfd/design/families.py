@@ -36,7 +36,6 @@ __all__ = [
     "LinearFamily",
     "SpeedKnotFamily",
     "make_family",
-    "schedule_class",
 ]
 
 #: The family names of ``mrsfd design --family``.
@@ -54,18 +53,6 @@ MIN_GAP_RAD_S = 0.1
 
 #: Most free knots: more is a wiggle the coil cannot follow (issue 11, item 2).
 MAX_KNOTS = 20
-
-
-def schedule_class(name: str) -> type[CurrentSchedule]:
-    """A current schedule class of ``mrsfd.schedules`` by name, or a clear error if this build of
-    the package does not have it yet (the pchip, speed and feedback kinds are the core's)."""
-    cls = getattr(schedules, name, None)
-    if cls is None:
-        raise InvalidInputError(
-            f"mrsfd.schedules.{name} is not in this build of mrsfd: the {name} current kind "
-            "needs a newer core (rebuild the extension)"
-        )
-    return cls
 
 
 def _ramp(speed: SpeedSchedule) -> CosineRamp:
@@ -169,9 +156,8 @@ class KnotFamily(Family):
 
     ``kind`` "table" is piecewise linear (``TabulatedCurrent``), "pchip" the monotone cubic
     through the same knots (``PchipCurrent``). The last current is held after the last knot.
-    With ``max_rate_a_per_s`` each gap is stretched to at least |I_k − I_{k−1}| / rate, so the
-    bound holds for any x (for pchip the cubic's slope can reach 3× the secant's: the bound is
-    on the secants, i.e. on the commanded knots).
+    With ``max_rate_a_per_s`` each gap is stretched to at least |I_k − I_{k−1}| / rate (for
+    pchip rate/3: the cubic's slope stays within 3× its secant), so the bound holds for any x.
     """
 
     knots: int = 1
@@ -193,12 +179,16 @@ class KnotFamily(Family):
         return np.concatenate([[x[0]], x[0] + np.cumsum(gaps)]), currents
 
     def _rate_limit(self) -> float | None:
-        return self.max_rate_a_per_s
+        if self.max_rate_a_per_s is None or self.kind != "pchip":
+            return self.max_rate_a_per_s
+        # The monotone cubic's slope stays within 3× the secant of its interval (its knot slopes
+        # do, Fritsch–Carlson), so secants of rate/3 bound the cubic (docs/design.md §4).
+        return self.max_rate_a_per_s / 3.0
 
     def schedule(self, x: Sequence[float] | np.ndarray) -> CurrentSchedule:
         t, i = self.knot_points(x)
         if self.kind == "pchip":
-            return schedule_class("PchipCurrent")(time_s=t.tolist(), current_a=i.tolist())
+            return schedules.PchipCurrent(time_s=t.tolist(), current_a=i.tolist())
         return schedules.TabulatedCurrent(time_s=t.tolist(), current_a=i.tolist())
 
     def start(self) -> np.ndarray:
@@ -267,7 +257,8 @@ class SpeedKnotFamily(KnotFamily):
     """The knots in speed: x = (ω_dep, Δω_1, I_1, …) → ``SpeedTableCurrent``, I(ω) piecewise
     linear in the measured speed, held outside (docs/design.md §2). The box is the run-up's
     speed range. ``max_rate_a_per_s`` is kept at the fastest acceleration of the cosine ramp,
-    max ω̇ = π (ω₂ − ω₁) / (2 t_a), so it holds at any speed of the run-up."""
+    max ω̇ = π (ω₂ − ω₁) / (2 t_a) with the shortest t_a the design runs, so it holds at any
+    speed of every run-up of the design."""
 
     max_acceleration_rad_s2: float = 1.0
 
@@ -279,8 +270,7 @@ class SpeedKnotFamily(KnotFamily):
 
     def schedule(self, x: Sequence[float] | np.ndarray) -> CurrentSchedule:
         w, i = self.knot_points(x)
-        cls = schedule_class("SpeedTableCurrent")
-        return cls(speed_rad_s=w.tolist(), current_a=i.tolist())
+        return schedules.SpeedTableCurrent(speed_rad_s=w.tolist(), current_a=i.tolist())
 
     def start(self) -> np.ndarray:
         """The article's drop mapped to speed (ω at T and at T + ΔT on the base run-up), N equal
@@ -310,12 +300,15 @@ class FeedbackFamily(Family):
     high_a: float = 1.0
     low_a: float = 0.0
     sample_period_s: float = 1e-3
+    #: The law compares the peak of its samples over one revolution: the disc's radius swings
+    #: within a revolution about its static sag, and a law on each sample chatters.
+    peak_hold_revolutions: float = 1.0
 
     def schedule(self, x: Sequence[float] | np.ndarray) -> CurrentSchedule:
         above_um, band_um, ramp_s = (float(v) for v in x)
-        up_um = max(above_um - band_um, 0.0)
-        cls = schedule_class("FeedbackCurrent")
-        return cls(
+        # The core needs the switch-up level strictly below the switch-down one.
+        up_um = min(max(above_um - band_um, 0.0), above_um * (1.0 - 1e-9))
+        return schedules.FeedbackCurrent(
             measured=self.measured,
             high_a=self.high_a,
             low_a=self.low_a,
@@ -323,14 +316,14 @@ class FeedbackFamily(Family):
             switch_up_below_m=up_um * 1e-6,
             ramp_s=ramp_s,
             sample_period_s=self.sample_period_s,
+            peak_hold_revolutions=self.peak_hold_revolutions,
         )
 
     def start(self) -> np.ndarray:
         # Disc: the settled orbit at 1 A and ω₁ reaches ~200 μm (sag included) and the locked
         # resonance 454 μm, so switch on the way up; journal: it barely moves at 1 A.
-        if self.measured == "disc":
-            return np.array([300.0, 100.0, 0.3])
-        return np.array([20.0, 10.0, 0.3])
+        x = [300.0, 100.0, 0.3] if self.measured == "disc" else [20.0, 10.0, 0.3]
+        return np.clip(np.array(x), self.lower, self.upper)
 
     def from_schedule(self, schedule: CurrentSchedule) -> np.ndarray:
         if type(schedule).__name__ != "FeedbackCurrent":
@@ -349,6 +342,7 @@ class FeedbackFamily(Family):
             "high_a": self.high_a,
             "low_a": self.low_a,
             "sample_period_s": self.sample_period_s,
+            "peak_hold_revolutions": self.peak_hold_revolutions,
         }
 
 
@@ -362,9 +356,12 @@ def make_family(
     max_rate_a_per_s: float | None = None,
     measured: str = "disc",
     sample_period_s: float = 1e-3,
+    shortest_duration_s: float | None = None,
 ) -> Family:
     """The family ``name`` (one of ``FAMILIES``) with its box placed on the run-up ``speed``.
 
+    ``shortest_duration_s`` is the shortest acceleration time t_a the design runs (a robust set
+    over t_a; None: the run-up's), where the speed family's |dI/dt| bound is kept.
     Settings are checked here, each error naming the option and its allowed range.
     """
     if name not in FAMILIES:
@@ -407,13 +404,21 @@ def make_family(
             raise _invalid("sample_period_s", sample_period_s, "1e-05 to 0.05 s")
         top = 600.0 if measured == "disc" else 500.0  # μm; the clearance is 1000 μm
         bottom = 150.0 if measured == "disc" else 1.0
+        # A bounded |dI/dt| is a slowest full ramp between the levels.
+        shortest_ramp = 0.0 if rate is None else i0 / rate
+        if shortest_ramp > 2.0 * ta:
+            raise _invalid(
+                "max_rate_a_per_s", max_rate_a_per_s, f"at least {i0 / (2.0 * ta):g} A/s"
+            )
         return FeedbackFamily(
             name="feedback",
             names=("switch_down_above_um", "hysteresis_um", "ramp_s"),
             units=("μm", "μm", "s"),
-            lower=np.array([bottom, 0.0, 0.0]),
+            lower=np.array([bottom, 1.0, shortest_ramp]),
             upper=np.array([top, top, 2.0 * ta]),
-            start_time_s=t0,
+            # The controller runs before the acceleration too: started at t₀, a threshold under
+            # the settled amplitude would fire at the run's first samples, a clock in disguise.
+            start_time_s=t0 - ta,
             measured=measured,
             high_a=i0,
             low_a=0.0,
@@ -424,6 +429,7 @@ def make_family(
     if not 1 <= n <= MAX_KNOTS:
         raise _invalid("knots", knots, f"1 to {MAX_KNOTS} free knots")
     if name == "speed":
+        shortest = min(ta, shortest_duration_s or ta)
         names = ["omega_dep_rad_s"]
         units = ["rad/s"]
         lower, upper = [w1], [w2]
@@ -456,7 +462,7 @@ def make_family(
             max_rate_a_per_s=rate,
             kind="speed_table",
             min_gap=MIN_GAP_RAD_S,
-            max_acceleration_rad_s2=math.pi * (w2 - w1) / (2.0 * ta),
+            max_acceleration_rad_s2=math.pi * (w2 - w1) / (2.0 * shortest),
             _article_start=np.array(article),
         )
     names = ["t_dep_s"]

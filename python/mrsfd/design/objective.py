@@ -147,14 +147,6 @@ def coil_model(config: Config, coil_time_constant_s: float | None) -> Config:
     tau = _as_float("coil_time_constant_s", coil_time_constant_s)
     if not (math.isfinite(tau) and tau >= 0):
         raise _invalid("coil_time_constant_s", coil_time_constant_s, "0 or a positive number of s")
-    fields = {f.name for f in dataclasses.fields(config.model.fluid)}
-    if "coil_time_constant_s" not in fields:
-        if tau == 0.0:  # the ideal coil is what this core simulates anyway
-            return config
-        raise InvalidInputError(
-            "coil_time_constant_s needs a core with fluid.coil_time_constant_s (the coil lag): "
-            "this build has none (rebuild the extension)"
-        )
     return config.replace(model=config.model.replace(coil_time_constant_s=tau))
 
 
@@ -301,14 +293,12 @@ class DesignObjective:
         row.update(self.family.parameters(x))
         worst_r = worst_run = worst_j = -math.inf
         errors: list[str] = []
-        for case, config, (_, r) in zip(
-            self.cases, self._case_configs, rows.iterrows(), strict=True
-        ):
+        for case, (_, r) in zip(self.cases, rows.iterrows(), strict=True):
             label = case.label()
             ok = int(r["status"]) == 0
             r_win = float(r["R_um"]) if ok else math.inf
             r_run = float(r["R_run_um"]) if ok else math.inf
-            energy = self.energy(r, schedule, config) if ok else math.nan
+            energy = float(r["coil_energy_a2s"]) if ok else math.nan
             peak = r_win if self.objective == "window" else r_run
             j = peak + self.energy_weight * energy if self.energy_weight > 0 else peak
             if not ok:
@@ -326,31 +316,6 @@ class DesignObjective:
         row["status"] = "ok" if not errors else "failed"
         row["error"] = "; ".join(errors)
         return row, worst_j
-
-    def energy(
-        self,
-        row: pd.Series,
-        schedule: CurrentSchedule,
-        config: Config,
-        run_to_end: bool | None = None,
-    ) -> float:
-        """∫ I² dt of one run's row (``run_batch``'s ``coil_energy_a2s``, the actual current)."""
-        if "coil_energy_a2s" in row.index:
-            return float(row["coil_energy_a2s"])
-        # Until the core reports it: the commanded current of a clock schedule (the actual one
-        # with an ideal coil), exactly; the other kinds need the run's current history.
-        if _coil_tau(config) > 0:
-            return math.nan
-        stop = self._run_end(config, self.run_to_end if run_to_end is None else run_to_end)
-        return commanded_energy(schedule, self.base.options.start_time_s or 0.0, stop)
-
-    def _run_end(self, config: Config, run_to_end: bool) -> float:
-        if run_to_end:
-            return config.options.t_end_s
-        if config.options.window_s is not None:
-            return config.options.window_s[1]
-        speed = config.speed
-        return speed.start_s + speed.duration_s if isinstance(speed, CosineRamp) else math.nan
 
     # --- what was computed ---------------------------------------------------------------------
 
@@ -379,33 +344,3 @@ class DesignObjective:
             "run_to_end": self.run_to_end,
             "start_time_s": self.base.options.start_time_s,
         }
-
-
-def _coil_tau(config: Config) -> float:
-    return float(getattr(config.model.fluid, "coil_time_constant_s", 0.0))
-
-
-def commanded_energy(schedule: CurrentSchedule, start_s: float, stop_s: float) -> float:
-    """∫ I² dt of a piecewise-linear clock schedule over [start_s, stop_s] (exact: on a linear
-    piece from p to q over h, ∫ I² = h (p² + p q + q²) / 3); NaN for the other kinds."""
-    data = schedule.to_dict()
-    kind = data["kind"]
-    if kind == "constant":
-        return data["current_a"] ** 2 * (stop_s - start_s)
-    if kind == "linear_ramp":
-        t = [data["start_s"], data["start_s"] + data["duration_s"]]
-        i = [data["from_a"], data["to_a"]]
-    elif kind == "table":
-        t, i = list(data["time_s"]), list(data["current_a"])
-    else:
-        return math.nan
-    grid = np.unique(np.clip(np.concatenate([[start_s, stop_s], t]), start_s, stop_s))
-    total = 0.0
-    for a, b in zip(grid[:-1], grid[1:], strict=True):
-        # Linear inside (a, b): its end values from two interior points, so that a switch
-        # (ΔT = 0, two knots at one time) at a or b is taken from the right side.
-        h = b - a
-        m1, m2 = np.interp([a + h / 4, a + 3 * h / 4], t, i)
-        p, q = 1.5 * m1 - 0.5 * m2, 1.5 * m2 - 0.5 * m1
-        total += h * (p * p + p * q + q * q) / 3.0
-    return float(total)

@@ -218,14 +218,8 @@ def minimize(
 def _evolution(f: _Counted, u0: np.ndarray, budget: int, **_: object) -> str:
     from mrsfd import _core
 
-    run = getattr(_core, "evolution_minimize", None)
-    if run is None:
-        raise InvalidInputError(
-            "method evolution needs mrsfd._core.evolution_minimize (the core's N-dimensional "
-            "hypercube search): this build has none (rebuild the extension)"
-        )
     n = u0.size
-    raw = run(
+    raw = _core.evolution_minimize(
         lambda points: f(np.asarray(points, dtype=float)),
         u0,
         np.full(n, EDGE),

@@ -14,9 +14,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from mrsfd.config import Config
-from mrsfd.design.families import schedule_class
 from mrsfd.errors import InvalidInputError, _as_int, _invalid
-from mrsfd.schedules import CurrentSchedule
+from mrsfd.schedules import CurrentSchedule, SpeedTableCurrent
 
 __all__ = ["QUASI_STATIC_CURRENTS_A", "quasi_static_knots", "quasi_static_speed_schedule"]
 
@@ -34,9 +33,9 @@ def quasi_static_knots(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The knots (speeds in rad/s, currents in A) of I*(ω): the departure at the first speed
     with ``initial_a`` (the current of the settled orbit before the run-up), then I*(ω) at the
-    speeds of the grid (None: the run-up's range in 26 steps of 4 rad/s), reduced to ``knots``
-    free knots by inserting, one at a time, the grid point farthest from the polyline so far
-    (None: every speed where I* changes)."""
+    speeds of the grid (None: 26 speeds over the run-up's range, 4 rad/s apart), reduced to
+    ``knots`` free knots: the grid speeds whose polyline fits I*(ω) best in least squares,
+    found exactly by dynamic programming over the grid (None: every speed where I* changes)."""
     from mrsfd.response import frequency_response
 
     config = Config.article() if config is None else config
@@ -135,5 +134,4 @@ def quasi_static_speed_schedule(
     w, i = quasi_static_knots(
         config, currents=currents, speeds=speeds, knots=knots, initial_a=initial_a
     )
-    cls = schedule_class("SpeedTableCurrent")
-    return cls(speed_rad_s=w.tolist(), current_a=i.tolist())
+    return SpeedTableCurrent(speed_rad_s=w.tolist(), current_a=i.tolist())

@@ -2,6 +2,16 @@
 //!
 //! Determinism: a batch is evaluated in parallel (rayon), but results are gathered, cached and
 //! compared in the batch's own order, so records are bit-identical for any thread count.
+//!
+//! Why not argmin's `Executor` with `bulk_cost` (measured, not taste): argmin stops on a budget
+//! or Ctrl-C between iterations only, while a design search here must lose nothing computed:
+//! a budget cuts a batch after the points that fit (kept in the history and the best), and the
+//! cancel flag stops the runs in progress within one integration step (docs/reliability.md §1),
+//! not after the batch (a population × 18 robust cases is a few hundred runs). The evolution
+//! method's exact lattice cache (the article's search at ψ = 240° asks 40 points in 8 iterations
+//! and runs 30 simulations, `mrsfd optimize --json`) and its iteration records (the article's
+//! tables) would have to be rebuilt around argmin too. The design searches outside the article
+//! (Nelder–Mead, DIRECT, CMA-ES of `mrsfd design`) use SciPy and `cma` themselves.
 
 use super::{Bounds, Evaluation, Interrupt, Objective, Solver, Status, Step, Termination};
 use crate::cancel::Cancel;
