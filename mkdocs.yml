@@ -43,6 +43,7 @@ nav:
   - Home: index.md
   - Theory:
       - The rotor: theory/rotor.md
+      - The multi-DOF rotor: theory/multi-dof.md
       - The MR squeeze film: theory/film.md
       - Speed and current schedules: theory/schedules.md
       - Time integration: theory/integration.md

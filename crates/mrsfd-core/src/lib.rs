@@ -16,6 +16,7 @@ pub mod optimize;
 pub mod periodic;
 pub mod response;
 mod roots;
+pub mod rotor;
 pub mod schedule;
 pub mod simulate;
 

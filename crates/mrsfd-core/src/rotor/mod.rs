@@ -1,0 +1,23 @@
+//! A rotor of many degrees of freedom: Timoshenko shaft elements, rigid discs, linear
+//! bearings and unbalances, assembled into M, K, C, G; its natural frequencies, complex
+//! modes, Campbell diagram and critical speeds (docs/theory/multi-dof.md).
+//!
+//! Units are SI; the shaft axis is x, the lateral motion (y, z), the spin about +x.
+
+pub mod assembly;
+pub mod bearing;
+pub mod campbell;
+pub mod disc;
+pub mod element;
+pub mod material;
+pub mod modal;
+pub mod unbalance;
+
+pub use assembly::{Matrices, RotorLayout, ShaftModel, DOF_PER_NODE};
+pub use bearing::Bearing;
+pub use campbell::{campbell, critical_speeds, Campbell, CriticalSpeed};
+pub use disc::Disc;
+pub use element::ShaftElement;
+pub use material::Material;
+pub use modal::{damped_modes, undamped_modes, Mode, UndampedModes, Whirl};
+pub use unbalance::Unbalance;
