@@ -6,9 +6,11 @@ best any finds.
     python benchmarks/design_study.py [--out benchmarks/results/design_study] [--quick]
 
 Writes ``table.csv`` (a row per design), ``optimizers.csv``, ``study.json`` (everything, with
-the schedules) and ``schedules.png`` (the best schedules at ψ = 240°, ideal coil, beside the
-article's optimum). Budgets are fixed here so that the figures can be reproduced; the wall times
-are this machine's.
+the schedules), ``extras.json`` (the quasi-static start, the whole-run objective), ``direct.csv``
+(the knot families by DIRECT), ``energy_weight.txt`` and ``schedules.png`` (the best schedules
+at ψ = 240°, ideal coil, beside the article's optimum; docs/img/design_schedules.png).
+Budgets are fixed here so that the figures can be reproduced; the wall times are this
+machine's.
 """
 
 from __future__ import annotations
@@ -144,6 +146,44 @@ def extras(scale):
     return rows
 
 
+def direct_rows(scale):
+    """The knot families at ψ = 240° searched again by DIRECT with up to 1000 candidates."""
+    rows = []
+    for tau in (0.0, 0.02):
+        for family in ("pwl", "pchip", "speed"):
+            row, schedule = one(
+                family, 3, "direct", max(20, int(1000 * scale)), tau, None, "psi240"
+            )
+            rows.append({**row, "schedule": schedule})
+    return rows
+
+
+def energy_rows(scale):
+    """The speed law and pchip with the whole-run objective and a coil-energy weight."""
+    lines = []
+    for family in ("speed", "pchip"):
+        for weight in (5.0, 20.0):
+            r = design(
+                family,
+                knots=3,
+                method="cma",
+                objective="run",
+                energy_weight=weight,
+                max_evaluations=max(20, int(400 * scale)),
+                seed=1,
+            )
+            sim = r.config.simulate()
+            settled = sim.radial_m[sim.t_s > 12.5].max() * 1e6
+            line = (
+                f"{family} W={weight}: R {r.R_um:.3f} run {r.R_run_um:.3f} "
+                f"E {r.coil_energy_a2s:.3f} A2s settled@w2 {settled:.1f} um n={r.evaluations} "
+                f"{r.wall_time_s:.1f}s schedule={r.schedule.to_dict()}"
+            )
+            print(line, flush=True)
+            lines.append(line)
+    return lines
+
+
 def figure(schedules, path):
     fig, (ax_i, ax_r) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     base = mrsfd.Config.article()
@@ -197,7 +237,7 @@ def main():
                 rows.append(row)
                 schedules.append({**row, "schedule": schedule})
                 pd.DataFrame(rows).to_csv(out / "table.csv", index=False)
-    comparison = optimizer_comparison(max(20, int(300 * scale)))
+    comparison = optimizer_comparison(max(20, int(1000 * scale)))
     pd.DataFrame(comparison).to_csv(out / "optimizers.csv", index=False)
     (out / "study.json").write_text(
         json.dumps({"designs": schedules, "optimizers": comparison}, indent=1, default=str)
@@ -209,6 +249,11 @@ def main():
     ]
     figure(best, out / "schedules.png")
     (out / "extras.json").write_text(json.dumps(extras(scale), indent=1, default=str))
+    direct = direct_rows(scale)
+    pd.DataFrame([{k: v for k, v in r.items() if k != "schedule"} for r in direct]).to_csv(
+        out / "direct.csv", index=False
+    )
+    (out / "energy_weight.txt").write_text("\n".join(energy_rows(scale)) + "\n")
 
 
 if __name__ == "__main__":
