@@ -101,6 +101,7 @@ _SUBMODULES = {
     "results",
     "robust",
     "schedules",
+    "shaft",
     "simulation",
 }
 

@@ -6,6 +6,7 @@
 mod convert;
 mod errors;
 mod interrupt;
+mod rotor;
 
 use convert::{current_from, model_from, model_to, options_from, speed_from};
 use errors::{boundary, exceptions, invalid, raise, to_py, NAMES, SOLVER};
@@ -1008,6 +1009,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(frequency_response, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(evolution_minimize, m)?)?;
+    rotor::register(m)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

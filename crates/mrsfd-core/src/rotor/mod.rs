@@ -11,6 +11,8 @@ pub mod disc;
 pub mod element;
 pub mod material;
 pub mod modal;
+pub mod reduction;
+pub mod response;
 pub mod unbalance;
 
 pub use assembly::{Matrices, RotorLayout, ShaftModel, DOF_PER_NODE};
@@ -20,4 +22,6 @@ pub use disc::Disc;
 pub use element::ShaftElement;
 pub use material::Material;
 pub use modal::{damped_modes, undamped_modes, Mode, UndampedModes, Whirl};
+pub use reduction::{craig_bampton, Reduction};
+pub use response::{unbalance_response, UnbalanceResponse};
 pub use unbalance::Unbalance;
