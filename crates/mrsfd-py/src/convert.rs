@@ -2,6 +2,7 @@
 //! missing keys refused, ranges left to the core's `validate` (one source of truth).
 
 use crate::errors::{invalid, to_py};
+use crate::interrupt::{cancel_of, CancelToken};
 use mrsfd_core::integrate::Method;
 use mrsfd_core::model::{Damper, FilmModel, Model, MrFluid, Rotor};
 use mrsfd_core::schedule::{CurrentSchedule, Feedback, Measured, SpeedSchedule};
@@ -391,4 +392,24 @@ pub fn options_from(obj: Option<&Bound<'_, PyAny>>) -> PyResult<SimulationOption
     }
     o.validate().map_err(to_py)?;
     Ok(o)
+}
+
+/// The model, speed and options of a call, with the call's cancel flag.
+pub fn run_inputs(
+    model: &Bound<'_, PyAny>,
+    speed: &Bound<'_, PyAny>,
+    options: Option<&Bound<'_, PyAny>>,
+    cancel: Option<PyRef<'_, CancelToken>>,
+) -> PyResult<(
+    mrsfd_core::Model,
+    mrsfd_core::SpeedSchedule,
+    mrsfd_core::SimulationOptions,
+)> {
+    let (m, s, mut o) = (
+        model_from(model)?,
+        speed_from(speed)?,
+        options_from(options)?,
+    );
+    o.cancel = cancel_of(cancel);
+    Ok((m, s, o))
 }
