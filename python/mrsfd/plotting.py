@@ -7,7 +7,8 @@ only here, and only when a figure is drawn.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -15,9 +16,49 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from mrsfd.optimization import OptimizationResult
-    from mrsfd.response import FrequencyResponse
-    from mrsfd.results import SimulationResult
+
+# What the figures read of the results: plotting draws them and imports none of their modules,
+# which import it (lazily) for their own plot methods.
+
+
+class SimulationResult(Protocol):
+    """What a run's figures read (``mrsfd.SimulationResult``)."""
+
+    t_s: np.ndarray
+    y_m: np.ndarray
+    z_m: np.ndarray
+    omega_rad_s: np.ndarray
+    current_a: np.ndarray
+    radial_m: np.ndarray
+    window_s: tuple[float, float]
+    max_radial_displacement_m: float
+    time_of_max_s: float
+    options: Any
+
+    @property
+    def recorded(self) -> bool: ...
+
+
+class OptimizationResult(Protocol):
+    """What the search-path figure reads (``mrsfd.OptimizationResult``)."""
+
+    history: Any
+    iterations: Any
+    method: str
+    T_s: float
+    dT_s: float
+    R_um: float
+    psi_deg: float
+
+
+class FrequencyResponse(Protocol):
+    """What the frequency-response figure reads (``mrsfd.FrequencyResponse``)."""
+
+    curves: Sequence[Any]
+    envelope: Any
+    critical_speeds: Any
+    crossing_speed_rad_s: float | None
+
 
 __all__ = [
     "frequency_response_axes",

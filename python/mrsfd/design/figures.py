@@ -1,41 +1,49 @@
 """The design figure: the best schedule and its response beside the article's optimum
-(docs/design.md §7). A function from a ``DesignResult`` to a matplotlib ``Figure``."""
+(docs/design.md §7). A function from a design result (``DesignResult``) to a matplotlib
+``Figure``."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
-from mrsfd.schedules import CosineRamp
+from mrsfd.schedules import CosineRamp, CurrentSchedule
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from mrsfd.design.result import DesignResult
+    from mrsfd.config import Config
     from mrsfd.results import SimulationResult
 
 __all__ = ["plot_design"]
 
 
-def _commanded(schedule: object, t: np.ndarray) -> np.ndarray | None:
-    """The commanded current of a clock schedule at times t (None for the other kinds, whose
-    command depends on the run)."""
-    data = schedule.to_dict()  # type: ignore[attr-defined]
-    kind = data["kind"]
-    if kind == "constant":
-        return np.full_like(t, data["current_a"])
-    if kind == "linear_ramp":
-        knots = [data["start_s"], data["start_s"] + data["duration_s"]]
-        if data["duration_s"] == 0.0:
-            return np.where(t < knots[0], data["from_a"], data["to_a"])
-        return np.interp(t, knots, [data["from_a"], data["to_a"]])
-    if kind == "table":
-        return np.interp(t, data["time_s"], data["current_a"])
-    return None
+def _commanded(config: Config, schedule: CurrentSchedule, t: np.ndarray) -> np.ndarray | None:
+    """The commanded current at times t: the same run through an ideal coil (None when the
+    coil is ideal, so command and current are one curve, and for a feedback law, whose
+    decisions depend on the lagged response)."""
+    if config.model.fluid.coil_time_constant_s == 0.0 or schedule.kind == "feedback":
+        return None
+    ideal = config.replace(
+        current=schedule, model=config.model.replace(coil_time_constant_s=0.0)
+    ).simulate(record=True)
+    return np.interp(t, ideal.t_s, ideal.current_a)
 
 
-def plot_design(result: DesignResult, fig: Figure | None = None) -> Figure:
+class _Design(Protocol):
+    """What the figure reads of a ``DesignResult``."""
+
+    family: str
+    method: str
+    schedule: CurrentSchedule
+    best: Any
+    article: Any
+    article_how: str
+    config: Config
+
+
+def plot_design(result: _Design, fig: Figure | None = None) -> Figure:
     """Two columns (the designed schedule, the article's optimum drop), two rows (the coil
     current against time, commanded and actual; the radial displacement of the disc with the
     objective window and R marked), the nominal case, shared axes."""
@@ -50,7 +58,7 @@ def plot_design(result: DesignResult, fig: Figure | None = None) -> Figure:
     for column, (title, schedule, report) in enumerate(runs):
         run: SimulationResult = result.config.replace(current=schedule).simulate(record=True)
         top, bottom = axes[0][column], axes[1][column]
-        commanded = _commanded(schedule, run.t_s)
+        commanded = _commanded(result.config, schedule, run.t_s)
         if commanded is not None:
             top.plot(run.t_s, commanded, "--", color="0.5", lw=1.0, label="commanded")
         top.plot(run.t_s, run.current_a, color="C0", lw=1.3, label="actual")

@@ -4,7 +4,6 @@
 use super::bearing::Bearing;
 use super::disc::Disc;
 use super::element::ShaftElement;
-use super::modal::well_pivoted;
 use super::unbalance::Unbalance;
 use crate::error::{MrsfdError, Result};
 use nalgebra::{Cholesky, DMatrix};
@@ -282,4 +281,11 @@ fn check_support(field: &str, k: &DMatrix<f64>) -> Result<()> {
             "bearings at two nodes or more, with stiffness in both y and z",
         ))
     }
+}
+
+/// Every Cholesky pivot above 1e-10 of its diagonal entry: smaller ones are round-off
+/// standing in for zero (docs/theory/multi-dof.md §8).
+pub(crate) fn well_pivoted(ch: &Cholesky<f64, nalgebra::Dyn>, a: &DMatrix<f64>) -> bool {
+    let l = ch.l_dirty();
+    (0..a.nrows()).all(|j| l[(j, j)].powi(2) > 1e-10 * a[(j, j)])
 }

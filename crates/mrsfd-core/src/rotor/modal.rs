@@ -1,7 +1,7 @@
 //! Natural frequencies at standstill and the complex modes at a speed
 //! (docs/theory/multi-dof.md §9–§10).
 
-use super::assembly::{Matrices, DOF_PER_NODE};
+use super::assembly::{well_pivoted, Matrices, DOF_PER_NODE};
 use crate::error::{finite, MrsfdError, Result};
 use nalgebra::{Cholesky, Complex, DMatrix, DVector, Schur, SymmetricEigen};
 
@@ -103,13 +103,6 @@ pub fn undamped_modes(matrices: &Matrices) -> Result<UndampedModes> {
         frequencies_rad_s,
         shapes,
     })
-}
-
-/// Every Cholesky pivot above 1e-10 of its diagonal entry: smaller ones are round-off
-/// standing in for zero (docs/theory/multi-dof.md §8).
-pub(crate) fn well_pivoted(ch: &Cholesky<f64, nalgebra::Dyn>, a: &DMatrix<f64>) -> bool {
-    let l = ch.l_dirty();
-    (0..a.nrows()).all(|j| l[(j, j)].powi(2) > 1e-10 * a[(j, j)])
 }
 
 /// The lowest `count` oscillating modes at the speed Ω, from the state-space eigenvalues
