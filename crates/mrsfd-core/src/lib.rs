@@ -8,6 +8,7 @@ pub mod dynamics;
 pub mod error;
 pub mod film;
 pub mod fold;
+pub mod general;
 pub mod integrate;
 pub mod linear;
 pub mod model;

@@ -1,0 +1,20 @@
+//! A general rotor: a linear structure of any size (M, C, K, G, the FE model of
+//! docs/theory/multi-dof.md, full or reduced by Craig–Bampton) on squeeze film dampers at
+//! any of its translations, each with its own geometry, oil and current schedule, integrated
+//! through a run-up (docs/theory/multi-dof.md §16).
+//!
+//! The journals carry the mass the structural model gives them (M positive definite), so the
+//! state is (p, ṗ) and the film forces are explicit functions of it; the massless journal of
+//! the Jeffcott core (`dynamics.rs`) is the limit of a vanishing journal mass.
+//!
+//! - `model.rs`: the rotor (structure, stations, dampers, unbalances, gravity), validated.
+//! - `equations.rs`: the first-order equations, their analytic Jacobian, the static state.
+//! - `run.rs`: the run-up (segments between breakpoints, BDF, R on the dense output).
+
+pub mod equations;
+pub mod model;
+pub mod run;
+
+pub use equations::Equations;
+pub use model::{GeneralDamper, GeneralRotor, RotorUnbalance, Station};
+pub use run::{run_up, GeneralHistory, GeneralInitial, GeneralRun, RunStats, RunUpOptions};

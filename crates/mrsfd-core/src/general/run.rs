@@ -1,0 +1,560 @@
+//! A run-up of a general rotor (docs/theory/multi-dof.md §16.5): from rest in the static
+//! position, segments between the speed and current breakpoints, each integrated by diffsol's
+//! BDF with the analytic Jacobian; R = max √(y² + z²) of an output station over the window,
+//! located between steps on the dense output, as `simulate.rs` does for the Jeffcott rotor.
+
+use super::equations::Equations;
+use super::model::{feedback_refused, GeneralRotor};
+use crate::cancel::Cancel;
+use crate::dynamics::Counters;
+use crate::error::{finite, MrsfdError, Result};
+use crate::film::FilmQuadrature;
+use crate::integrate::{with_time, Method, SolverStats, StepControl};
+use crate::roots::falling_zero;
+use crate::schedule::{
+    piece_index, speed_at, time_in_range, CurrentPiece, CurrentSchedule, SpeedPiece, SpeedSchedule,
+};
+use crate::simulate::Extremum;
+use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
+use nalgebra::{DMatrix, DVector};
+use std::cell::{Cell, RefCell};
+
+type Mat = NalgebraMat<f64>;
+type Lu = NalgebraLU<f64>;
+/// A Jacobian of the first-order equations and the (t, x) it belongs to.
+type JacobianAt = (f64, Vec<f64>, DMatrix<f64>);
+
+/// How the run begins.
+#[derive(Debug, Clone, PartialEq)]
+pub enum GeneralInitial {
+    /// At rest in the static position (§16.4) at the start time.
+    Rest,
+    /// A given state (p, ṗ), of length 2n, at the start time.
+    State(DVector<f64>),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunUpOptions {
+    pub initial: GeneralInitial,
+    pub start_time_s: f64,
+    pub t_end_s: f64,
+    /// Objective window; None: the speed ramp interval, or the whole run.
+    pub window_s: Option<(f64, f64)>,
+    /// Which of the rotor's outputs R is read at.
+    pub output: usize,
+    /// BDF only for now; tolerances as the Jeffcott's (atol on displacements, atol ω on
+    /// velocities).
+    pub control: StepControl,
+    pub quadrature: FilmQuadrature,
+    pub record: bool,
+    pub cancel: Cancel,
+}
+
+impl Default for RunUpOptions {
+    fn default() -> Self {
+        RunUpOptions {
+            initial: GeneralInitial::Rest,
+            start_time_s: 0.0,
+            t_end_s: 13.0,
+            window_s: None,
+            output: 0,
+            control: StepControl::default(),
+            quadrature: FilmQuadrature::default(),
+            record: false,
+            cancel: Cancel::default(),
+        }
+    }
+}
+
+/// Output displacements at every accepted step.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct GeneralHistory {
+    pub t: Vec<f64>,
+    pub speed: Vec<f64>,
+    /// outputs[k][i] = (y, z) of output k at t[i].
+    pub outputs: Vec<Vec<[f64; 2]>>,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RunStats {
+    pub solver: SolverStats,
+    pub rhs_evaluations: u64,
+    pub film_force_evaluations: u64,
+    pub jacobian_evaluations: u64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeneralRun {
+    pub window: (f64, f64),
+    pub start_time: f64,
+    pub initial_state: DVector<f64>,
+    pub final_state: DVector<f64>,
+    /// R: the maximum radial displacement of the chosen output inside the window.
+    pub max_radial_window: Extremum,
+    /// Its maximum over the whole run.
+    pub max_radial_run: Extremum,
+    /// The same two for every output, in the rotor's order.
+    pub outputs_max_radial_window: Vec<Extremum>,
+    pub outputs_max_radial_run: Vec<Extremum>,
+    /// Per damper, the minimum film thickness c − |r_D| over the run.
+    pub min_film_thickness: Vec<Extremum>,
+    pub history: Option<GeneralHistory>,
+    pub stats: RunStats,
+}
+
+/// Times closer than the integrator resolves are one (as `simulate.rs`): 1000 ε |t|.
+fn merge_close_times(times: &mut Vec<f64>, end: f64) {
+    times.sort_by(f64::total_cmp);
+    let resolution = |t: f64| 1e3 * f64::EPSILON * t.abs();
+    let mut merged: Vec<f64> = Vec::with_capacity(times.len());
+    for &t in times.iter() {
+        match merged.last() {
+            Some(&last) if t - last <= resolution(t) => {}
+            _ => merged.push(t),
+        }
+    }
+    if let Some(last) = merged.last_mut() {
+        if end - *last <= resolution(end) {
+            *last = end;
+        }
+    }
+    *times = merged;
+}
+
+struct Peak(Extremum);
+
+impl Peak {
+    fn new() -> Self {
+        Peak(Extremum {
+            value: f64::NEG_INFINITY,
+            time: f64::NAN,
+        })
+    }
+    fn offer(&mut self, value: f64, time: f64) {
+        if value > self.0.value {
+            self.0 = Extremum { value, time };
+        }
+    }
+}
+
+/// Radius |(y, z)| and half its squared rate y ẏ + z ż, from (y, z, ẏ, ż).
+fn radius_and_rate(s: [f64; 4]) -> (f64, f64) {
+    (s[0].hypot(s[1]), s[0] * s[2] + s[1] * s[3])
+}
+
+/// Everything fixed over one segment.
+struct Segment<'a> {
+    eq: &'a Equations,
+    speed: SpeedPiece,
+    currents: Vec<CurrentPiece>,
+    counters: &'a Counters,
+    /// Analytic Jacobians formed (one per (t, x) diffsol asks at).
+    jacobians: &'a Cell<u64>,
+}
+
+impl Segment<'_> {
+    fn rhs(&self, x: &[f64], t: f64, out: &mut [f64], failure: &RefCell<Option<MrsfdError>>) {
+        if !x.iter().all(|v| v.is_finite()) {
+            out.fill(f64::NAN);
+            return;
+        }
+        let r = self.speed.at(t);
+        let current = |d: usize| self.currents[d].at(t);
+        if let Err(e) = self.eq.derivative(x, r, current, out, self.counters) {
+            out.fill(f64::NAN);
+            *failure.borrow_mut() = Some(with_time(e, t));
+        }
+    }
+
+    fn jacobian_product(
+        &self,
+        x: &[f64],
+        t: f64,
+        v: &[f64],
+        y: &mut [f64],
+        cache: &RefCell<Option<JacobianAt>>,
+        failure: &RefCell<Option<MrsfdError>>,
+    ) {
+        if !x.iter().all(|v| v.is_finite()) {
+            y.fill(f64::NAN);
+            return;
+        }
+        let mut cached = cache.borrow_mut();
+        let fresh = !matches!(&*cached, Some((tc, xc, _)) if *tc == t && xc.as_slice() == x);
+        if fresh {
+            let current = |d: usize| self.currents[d].at(t);
+            match self
+                .eq
+                .jacobian(x, self.speed.at(t).speed, current, self.counters)
+            {
+                Ok(j) => {
+                    self.jacobians.set(self.jacobians.get() + 1);
+                    *cached = Some((t, x.to_vec(), j));
+                }
+                Err(e) => {
+                    *failure.borrow_mut() = Some(with_time(e, t));
+                    y.fill(f64::NAN);
+                    return;
+                }
+            }
+        }
+        let j = &cached.as_ref().expect("just filled").2;
+        // y = Σ_k v_k J[:, k]: diffsol asks for one unit column at a time.
+        y.fill(0.0);
+        for (k, &vk) in v.iter().enumerate() {
+            if vk != 0.0 {
+                for (yi, jik) in y.iter_mut().zip(j.column(k).iter()) {
+                    *yi += jik * vk;
+                }
+            }
+        }
+    }
+}
+
+fn read(y: &impl Vector<T = f64>, len: usize) -> Vec<f64> {
+    (0..len).map(|i| y.get_index(i)).collect()
+}
+
+fn solver_error(t: f64, e: impl std::fmt::Display) -> MrsfdError {
+    MrsfdError::Solver {
+        time_s: t,
+        reason: e.to_string(),
+    }
+}
+
+/// Run the general rotor through `speed` (§16.5). `current` is the schedule of every damper
+/// that has none of its own.
+pub fn run_up(
+    rotor: &GeneralRotor,
+    speed: &SpeedSchedule,
+    current: &CurrentSchedule,
+    options: &RunUpOptions,
+) -> Result<GeneralRun> {
+    speed.validate()?;
+    current.validate()?;
+    if matches!(current, CurrentSchedule::Feedback(_)) {
+        return Err(feedback_refused("current"));
+    }
+    options.control.validate()?;
+    options.quadrature.validate()?;
+    if options.control.method != Method::Bdf {
+        return Err(MrsfdError::invalid(
+            "options.method",
+            format!("{:?}", options.control.method),
+            "\"bdf\" (the general rotor integrates with BDF only for now)",
+        ));
+    }
+    time_in_range("options.start_time_s", options.start_time_s)?;
+    time_in_range("options.t_end_s", options.t_end_s)?;
+    let start = options.start_time_s;
+    if options.t_end_s <= start {
+        return Err(MrsfdError::invalid(
+            "options.t_end_s",
+            options.t_end_s,
+            &format!("greater than the start time {start} s"),
+        ));
+    }
+    let eq = Equations::new(rotor, options.quadrature)?;
+    let n = eq.dof_count();
+    if options.output >= eq.output_count() {
+        return Err(MrsfdError::invalid(
+            "options.output",
+            options.output,
+            &format!(
+                "an index 0..={} of the rotor's outputs",
+                eq.output_count() - 1
+            ),
+        ));
+    }
+    let x0: Vec<f64> = match &options.initial {
+        GeneralInitial::Rest => eq
+            .static_position()
+            .iter()
+            .copied()
+            .chain(std::iter::repeat_n(0.0, n))
+            .collect(),
+        GeneralInitial::State(x) => {
+            if x.len() != 2 * n {
+                return Err(MrsfdError::invalid(
+                    "options.initial_state",
+                    format!("length {}", x.len()),
+                    &format!("a state (p, ṗ) of length 2n = {}", 2 * n),
+                ));
+            }
+            for (i, v) in x.iter().enumerate() {
+                finite(&format!("options.initial_state[{i}]"), *v)?;
+            }
+            x.iter().copied().collect()
+        }
+    };
+
+    let speed_pieces = speed.pieces();
+    let current_pieces: Vec<Vec<CurrentPiece>> = rotor
+        .dampers
+        .iter()
+        .map(|d| {
+            d.current
+                .as_ref()
+                .unwrap_or(current)
+                .compile(&speed_pieces, d.fluid.coil_time_constant_s)
+        })
+        .collect();
+    let window = options
+        .window_s
+        .or_else(|| speed.ramp_interval())
+        .unwrap_or((start, options.t_end_s));
+    if let Some((a, b)) = options.window_s {
+        time_in_range("options.window_s[0]", a)?;
+        time_in_range("options.window_s[1]", b)?;
+    }
+    let window = (window.0.max(start), window.1.min(options.t_end_s));
+    if window.1 <= window.0 {
+        return Err(MrsfdError::invalid(
+            "options.window_s",
+            format!("[{}, {}]", window.0, window.1),
+            &format!(
+                "an interval overlapping the run [{start}, {}] s",
+                options.t_end_s
+            ),
+        ));
+    }
+    let mut times: Vec<f64> = vec![start, options.t_end_s, window.0, window.1];
+    times.extend(speed_pieces.iter().map(|p| p.start));
+    for pieces in &current_pieces {
+        times.extend(pieces.iter().map(|p| p.start));
+    }
+    times.retain(|&t| t.is_finite() && t >= start && t <= options.t_end_s);
+    merge_close_times(&mut times, options.t_end_s);
+
+    let counters = Counters::default();
+    let jacobians = Cell::new(0u64);
+    let mut stats = RunStats::default();
+    let outputs = eq.output_count();
+    let mut window_peaks: Vec<Peak> = (0..outputs).map(|_| Peak::new()).collect();
+    let mut run_peaks: Vec<Peak> = (0..outputs).map(|_| Peak::new()).collect();
+    let mut journal_peaks: Vec<Peak> = rotor.dampers.iter().map(|_| Peak::new()).collect();
+    let mut history = options.record.then(|| GeneralHistory {
+        outputs: vec![Vec::new(); eq.output_count()],
+        ..GeneralHistory::default()
+    });
+    let record = |h: &mut Option<GeneralHistory>, t: f64, x: &[f64]| {
+        if let Some(h) = h {
+            h.t.push(t);
+            h.speed.push(speed_at(&speed_pieces, t).speed);
+            for (k, o) in h.outputs.iter_mut().enumerate() {
+                let s = eq.output(k, x);
+                o.push([s[0], s[1]]);
+            }
+        }
+    };
+    let out_radius = |k: usize, x: &[f64]| radius_and_rate(eq.output(k, x));
+    for (d, term) in eq.dampers.iter().enumerate() {
+        let (r, _) = radius_and_rate(eq.journal(d, &x0));
+        if r >= term.clearance {
+            return Err(MrsfdError::Contact {
+                time_s: start,
+                y_d_m: x0[term.journal.y],
+                z_d_m: x0[term.journal.z],
+                radius_m: r,
+                clearance_m: term.clearance,
+            });
+        }
+        journal_peaks[d].offer(r, start);
+    }
+    for (k, p) in run_peaks.iter_mut().enumerate() {
+        p.offer(out_radius(k, &x0).0, start);
+    }
+    record(&mut history, start, &x0);
+
+    let mut x = x0.clone();
+    let mut h0: f64 = 1e-5;
+    for k in 0..times.len() - 1 {
+        let (a, b) = (times[k], times[k + 1]);
+        let mid = 0.5 * (a + b);
+        let seg = Segment {
+            eq: &eq,
+            speed: speed_pieces[piece_index(&speed_pieces, |p| p.start, mid)],
+            currents: current_pieces
+                .iter()
+                .map(|c| c[piece_index(c, |p| p.start, mid)])
+                .collect(),
+            counters: &counters,
+            jacobians: &jacobians,
+        };
+        let in_window = mid >= window.0 && mid <= window.1;
+        if in_window {
+            for (k, p) in window_peaks.iter_mut().enumerate() {
+                p.offer(out_radius(k, &x).0, a);
+            }
+        }
+        options.cancel.check(a)?;
+        let omega_ref = seg.speed.at(a).speed.abs().max(1.0);
+        let atol: Vec<f64> = (0..2 * n)
+            .map(|i| {
+                if i < n {
+                    options.control.atol_m
+                } else {
+                    options.control.atol_m * omega_ref
+                }
+            })
+            .collect();
+        let failure = RefCell::new(None);
+        let cache: RefCell<Option<JacobianAt>> = RefCell::new(None);
+        let rhs = |xs: &[f64], _p: &[f64], t: f64, y: &mut [f64]| seg.rhs(xs, t, y, &failure);
+        let jvp = |xs: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
+            seg.jacobian_product(xs, t, v, y, &cache, &failure)
+        };
+        let xa = x.clone();
+        let mut problem = OdeBuilder::<Mat>::new()
+            .t0(a)
+            .h0(h0.min(b - a))
+            .rtol(options.control.rtol)
+            .atol(atol)
+            .rhs_implicit(rhs, jvp)
+            .init(move |_p, _t, y| y.copy_from_slice(&xa), 2 * n)
+            .build()
+            .map_err(|e| solver_error(a, e))?;
+        problem.ode_options.max_number_timesteps = usize::MAX;
+        let mut solver = problem.bdf::<Lu>().map_err(|e| solver_error(a, e))?;
+        solver.set_stop_time(b).map_err(|e| solver_error(a, e))?;
+        let (mut t_prev, mut x_prev) = (a, x.clone());
+        let mut taken = 0u64;
+        loop {
+            let reason = match solver.step() {
+                Ok(reason) => reason,
+                Err(e) => {
+                    let cause = failure.borrow_mut().take();
+                    return Err(match cause {
+                        // A trial beyond the ring from a journal close to it: the contact is
+                        // where the run last was.
+                        Some(MrsfdError::Contact { clearance_m, .. }) => {
+                            let near = eq.dampers.iter().enumerate().find(|(d, term)| {
+                                radius_and_rate(eq.journal(*d, &x_prev)).0 >= 0.9 * term.clearance
+                            });
+                            match near {
+                                Some((d, _)) => {
+                                    let j = eq.journal(d, &x_prev);
+                                    MrsfdError::Contact {
+                                        time_s: t_prev,
+                                        y_d_m: j[0],
+                                        z_d_m: j[1],
+                                        radius_m: j[0].hypot(j[1]),
+                                        clearance_m,
+                                    }
+                                }
+                                None => solver_error(t_prev, e),
+                            }
+                        }
+                        Some(other) => other,
+                        None => solver_error(t_prev, e),
+                    });
+                }
+            };
+            let t = solver.state().t;
+            let xb = read(solver.state().y, 2 * n);
+            if !xb.iter().all(|v| v.is_finite()) {
+                return Err(solver_error(t, "the state became non-finite"));
+            }
+            let state_at = |tq: f64| -> Vec<f64> {
+                solver
+                    .interpolate(tq)
+                    .map_or(vec![f64::NAN; 2 * n], |v| read(&v, 2 * n))
+            };
+            // The output: its end value, and an interior maximum where its rate falls through 0.
+            for k in 0..outputs {
+                let ((_, pa), (rb, pb)) = (out_radius(k, &x_prev), out_radius(k, &xb));
+                let mut candidates = [(rb, t), (f64::NEG_INFINITY, t)];
+                if pa > 0.0 && pb < 0.0 {
+                    let tm = falling_zero(t_prev, t, pa, pb, |tq| out_radius(k, &state_at(tq)).1);
+                    candidates[1] = (out_radius(k, &state_at(tm)).0, tm);
+                }
+                for (value, time) in candidates {
+                    run_peaks[k].offer(value, time);
+                    if in_window {
+                        window_peaks[k].offer(value, time);
+                    }
+                }
+            }
+            // The journals: the farthest point of the step, and contact as an event.
+            for (d, term) in eq.dampers.iter().enumerate() {
+                let (ja, qa) = radius_and_rate(eq.journal(d, &x_prev));
+                let (jb, qb) = radius_and_rate(eq.journal(d, &xb));
+                let mut farthest = (jb, t);
+                if qa > 0.0 && qb < 0.0 {
+                    let jr = |tq: f64| radius_and_rate(eq.journal(d, &state_at(tq)));
+                    let tm = falling_zero(t_prev, t, qa, qb, |tq| jr(tq).1);
+                    let r = jr(tm).0;
+                    if r > farthest.0 {
+                        farthest = (r, tm);
+                    }
+                }
+                journal_peaks[d].offer(farthest.0, farthest.1);
+                if farthest.0 >= term.clearance {
+                    let gap =
+                        |tq: f64| term.clearance - radius_and_rate(eq.journal(d, &state_at(tq))).0;
+                    let at_start = term.clearance - ja;
+                    let tc = if at_start <= 0.0 {
+                        t_prev
+                    } else {
+                        falling_zero(t_prev, farthest.1, at_start, gap(farthest.1), gap)
+                    };
+                    let j = eq.journal(d, &state_at(tc));
+                    return Err(MrsfdError::Contact {
+                        time_s: tc,
+                        y_d_m: j[0],
+                        z_d_m: j[1],
+                        radius_m: j[0].hypot(j[1]),
+                        clearance_m: term.clearance,
+                    });
+                }
+            }
+            record(&mut history, t, &xb);
+            options.cancel.check(t)?;
+            failure.borrow_mut().take();
+            (t_prev, x_prev) = (t, xb);
+            taken += 1;
+            if matches!(reason, OdeSolverStopReason::TstopReached) {
+                break;
+            }
+            if stats.solver.steps + taken >= options.control.max_steps as u64 {
+                return Err(MrsfdError::Solver {
+                    time_s: t,
+                    reason: format!("max_steps = {} reached", options.control.max_steps),
+                });
+            }
+        }
+        let s = solver.get_statistics();
+        stats.solver.add(&SolverStats {
+            steps: s.number_of_steps as u64,
+            rejected_steps: s.number_of_error_test_failures as u64,
+            jacobian_evaluations: s.number_of_linear_solver_setups as u64,
+            nonlinear_failures: s.number_of_nonlinear_solver_fails as u64,
+        });
+        h0 = solver.state().h.abs();
+        x = read(solver.state().y, 2 * n);
+    }
+    stats.rhs_evaluations = counters.rhs.get();
+    stats.film_force_evaluations = counters.film.get();
+    stats.jacobian_evaluations = jacobians.get();
+    Ok(GeneralRun {
+        window,
+        start_time: start,
+        initial_state: DVector::from_vec(x0),
+        final_state: DVector::from_vec(x),
+        max_radial_window: window_peaks[options.output].0,
+        max_radial_run: run_peaks[options.output].0,
+        outputs_max_radial_window: window_peaks.iter().map(|p| p.0).collect(),
+        outputs_max_radial_run: run_peaks.iter().map(|p| p.0).collect(),
+        min_film_thickness: eq
+            .dampers
+            .iter()
+            .zip(&journal_peaks)
+            .map(|(term, p)| Extremum {
+                value: term.clearance - p.0.value,
+                time: p.0.time,
+            })
+            .collect(),
+        history,
+        stats,
+    })
+}

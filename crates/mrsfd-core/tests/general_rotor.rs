@@ -1,0 +1,577 @@
+//! The general rotor's run-up (docs/theory/multi-dof.md §16): the Jeffcott limit of a
+//! vanishing journal mass, the linear limit against the steady unbalance response, the
+//! Craig–Bampton convergence of R on a two-disc overhung rotor, and named bad input.
+//! The tables print with `-- --nocapture`.
+
+use mrsfd_core::general::*;
+use mrsfd_core::rotor::{
+    craig_bampton, unbalance_response, Bearing, Disc, Material, Matrices, RotorLayout,
+    ShaftElement, ShaftModel, Unbalance, DOF_PER_NODE,
+};
+use mrsfd_core::*;
+use nalgebra::{DMatrix, DVector};
+use std::time::Instant;
+
+fn article_speed() -> SpeedSchedule {
+    SpeedSchedule::CosineRamp {
+        from_rad_s: 150.0,
+        to_rad_s: 250.0,
+        start_s: 10.2,
+        duration_s: 1.0,
+    }
+}
+
+/// The article's Jeffcott rotor (rotor.md §3) as a general rotor of four coordinates
+/// (y, z, y_D, z_D): the journal carries `journal_mass`; the two identical dampers are two
+/// dampers at the one journal, their cage springs 2 k_D in K; b_M's rotating part is H.
+fn jeffcott_general(journal_mass: f64, film_model: FilmModel) -> GeneralRotor {
+    let model = Model::article();
+    let r = &model.rotor;
+    let (m, k, kd2, bp) = (
+        r.disc_mass_kg,
+        r.shaft_stiffness_n_per_m,
+        2.0 * r.cage_spring_stiffness_n_per_m,
+        r.external_damping_n_s_per_m,
+    );
+    let bm = model.material_damping();
+    let g = r.gravity_m_per_s2;
+    let mut mass = DMatrix::zeros(4, 4);
+    let mut stiffness = DMatrix::zeros(4, 4);
+    let mut damping = DMatrix::zeros(4, 4);
+    for (d, j) in [(0, 2), (1, 3)] {
+        mass[(d, d)] = m;
+        mass[(j, j)] = journal_mass;
+        stiffness[(d, d)] = k;
+        stiffness[(d, j)] = -k;
+        stiffness[(j, d)] = -k;
+        stiffness[(j, j)] = k + kd2;
+        damping[(d, d)] = bp + bm;
+        damping[(d, j)] = -bm;
+        damping[(j, d)] = -bm;
+        damping[(j, j)] = bm;
+    }
+    // The ω b_M (z − z_D), −ω b_M (y − y_D) terms of (3.1) on the left-hand side.
+    let mut h = DMatrix::zeros(4, 4);
+    for (i, j, v) in [
+        (0, 1, bm),
+        (0, 3, -bm),
+        (1, 0, -bm),
+        (1, 2, bm),
+        (2, 1, -bm),
+        (2, 3, bm),
+        (3, 0, bm),
+        (3, 2, -bm),
+    ] {
+        h[(i, j)] = v;
+    }
+    let damper = GeneralDamper {
+        journal: Station::new(2, 3),
+        damper: Damper {
+            film_model,
+            ..model.damper.clone()
+        },
+        fluid: model.fluid.clone(),
+        current: None,
+    };
+    GeneralRotor {
+        matrices: Matrices {
+            mass,
+            stiffness,
+            damping,
+            gyroscopic: DMatrix::zeros(4, 4),
+        },
+        rotating_damping: Some(h),
+        gravity: Some(DVector::from_vec(vec![0.0, -m * g, 0.0, -journal_mass * g])),
+        dampers: vec![damper.clone(), damper],
+        unbalances: vec![RotorUnbalance {
+            at: Station::new(0, 1),
+            magnitude_kg_m: m * r.unbalance_eccentricity_m,
+            phase_rad: 240f64.to_radians(),
+        }],
+        outputs: vec![Station::new(0, 1)],
+    }
+}
+
+fn jeffcott_core(current: &CurrentSchedule, start: f64, end: f64) -> Simulation {
+    simulate(
+        &Model::article(),
+        &article_speed(),
+        current,
+        &SimulationOptions {
+            initial: Initial::Rest,
+            start_time_s: Some(start),
+            t_end_s: end,
+            record: false,
+            ..SimulationOptions::default()
+        },
+    )
+    .unwrap()
+}
+
+/// The article's run-up at 1 A from rest at 0 s to 13 s (ψ = 240°): R of the general
+/// rotor converges to the Jeffcott core's (massless journal) as the journal mass vanishes.
+#[test]
+fn jeffcott_limit_of_a_vanishing_journal_mass() {
+    let current = CurrentSchedule::Constant { current_a: 1.0 };
+    let (start, end) = (0.0, 13.0);
+    let t = Instant::now();
+    let reference = jeffcott_core(&current, start, end);
+    let r_ref = reference.max_radial_window.value;
+    println!(
+        "Jeffcott core (massless journal): R = {:.4} μm at {:.4} s, {} steps, {:.0} ms",
+        r_ref * 1e6,
+        reference.max_radial_window.time,
+        reference.stats.solver.steps,
+        t.elapsed().as_secs_f64() * 1e3
+    );
+    println!("m_j / m    R (μm)      R − R_core (μm)   min film (μm)  steps   ms");
+    let mut errors = Vec::new();
+    for ratio in [1e-2, 1e-3, 1e-4] {
+        let t = Instant::now();
+        let rotor = jeffcott_general(ratio * 250.0, FilmModel::Biviscous);
+        let run = run_up(
+            &rotor,
+            &article_speed(),
+            &current,
+            &RunUpOptions {
+                start_time_s: start,
+                t_end_s: end,
+                ..RunUpOptions::default()
+            },
+        )
+        .unwrap();
+        let r = run.max_radial_window.value;
+        println!(
+            "{ratio:8.0e}  {:10.4}  {:+15.4}   {:12.2}  {:6}  {:4.0}",
+            r * 1e6,
+            (r - r_ref) * 1e6,
+            run.min_film_thickness[0].value * 1e6,
+            run.stats.solver.steps,
+            t.elapsed().as_secs_f64() * 1e3
+        );
+        // Both dampers sit on the one journal: the same film thickness.
+        assert_eq!(run.min_film_thickness[0], run.min_film_thickness[1]);
+        errors.push((r - r_ref).abs());
+    }
+    assert!(
+        errors.windows(2).all(|w| w[1] < w[0]),
+        "the error does not fall with the journal mass: {errors:?}"
+    );
+    assert!(
+        errors[2] < 0.5e-6,
+        "m_j = 1e-4 m: |R − R_core| = {:.4} μm",
+        errors[2] * 1e6
+    );
+}
+
+/// With the film off (film_model "none") at constant speed, the orbit after the transient is
+/// the steady linear unbalance response of `rotor::unbalance_response` (multi-dof.md §13),
+/// within 0.1 %: the unbalance, damping and gyroscopic signs of §16 are those of §13.
+#[test]
+fn linear_limit_is_the_steady_unbalance_response() {
+    let mut rotor = jeffcott_general(2.5, FilmModel::NoFilm);
+    // Damped enough that the transient dies within the run; no gravity (the response is
+    // about the origin); a skew G on the disc to check the ω G sign; H is not in §13.
+    rotor.matrices.damping[(0, 0)] += 5000.0;
+    rotor.matrices.damping[(1, 1)] += 5000.0;
+    rotor.matrices.gyroscopic[(0, 1)] = 20.0;
+    rotor.matrices.gyroscopic[(1, 0)] = -20.0;
+    rotor.rotating_damping = None;
+    rotor.gravity = None;
+    let unbalance = rotor.unbalances[0];
+    println!("speed (rad/s)  orbit radius (μm)  steady response (μm)  relative error");
+    for speed_rad_s in [120.0, 250.0] {
+        let run = run_up(
+            &rotor,
+            &SpeedSchedule::Constant { speed_rad_s },
+            &CurrentSchedule::Constant { current_a: 0.0 },
+            &RunUpOptions {
+                t_end_s: 3.0,
+                window_s: Some((2.8, 3.0)),
+                ..RunUpOptions::default()
+            },
+        )
+        .unwrap();
+        // The four coordinates read as one "node" (y, z, ·, ·) of §13.
+        let steady = unbalance_response(
+            &rotor.matrices,
+            &[Unbalance {
+                node: 0,
+                magnitude_kg_m: unbalance.magnitude_kg_m,
+                phase_rad: unbalance.phase_rad,
+            }],
+            &[speed_rad_s],
+        )
+        .unwrap();
+        let (y, z) = (steady.amplitudes[(0, 0)], steady.amplitudes[(1, 0)]);
+        let i = nalgebra::Complex::new(0.0, 1.0);
+        // Major semi-axis |A_f| + |A_b| of the elliptic orbit (§13).
+        let major = ((y + i * z) / 2.0).norm() + ((y.conj() + i * z.conj()) / 2.0).norm();
+        let r = run.max_radial_window.value;
+        let error = (r - major) / major;
+        println!(
+            "{speed_rad_s:13.1}  {:17.5}  {:20.5}  {error:+.2e}",
+            r * 1e6,
+            major * 1e6
+        );
+        assert!(error.abs() < 1e-3, "{speed_rad_s} rad/s: {error:e}");
+    }
+}
+
+/// 1 m of 50 mm steel shaft in 20 elements, a 20 kg disc at node 7 and a 10 kg overhung
+/// disc at node 20 (as tests/rotor_reduction.rs), on two SFDs at nodes 0 and 14 whose cage
+/// springs (2 MN/m) are the bearings; material damping C = 3e-5 s · K.
+fn overhung_structure() -> Matrices {
+    let element = ShaftElement {
+        length_m: 0.05,
+        inner_diameter_m: 0.0,
+        outer_diameter_m: 0.05,
+        material: Material::steel(),
+    };
+    let disc = |node: usize, mass_kg: f64| Disc {
+        node,
+        mass_kg,
+        polar_inertia_kg_m2: 0.5 * mass_kg * 0.15f64.powi(2),
+        diametral_inertia_kg_m2: 0.25 * mass_kg * 0.15f64.powi(2),
+    };
+    let shaft = ShaftModel::new(RotorLayout {
+        elements: vec![element; 20],
+        discs: vec![disc(7, 20.0), disc(20, 10.0)],
+        bearings: vec![
+            Bearing::isotropic(0, 2e6, 0.0),
+            Bearing::isotropic(14, 2e6, 0.0),
+        ],
+        ..RotorLayout::default()
+    })
+    .unwrap();
+    let mut m = shaft.matrices().clone();
+    m.damping = &m.stiffness * 3e-5;
+    m
+}
+
+/// The overhung rotor on the article's damper and oil at nodes 0 and 14, reduced by
+/// Craig–Bampton to the translations of nodes 0, 7, 14, 20 plus `modes` modes (None: the
+/// full 84 coordinates). Outputs: disc 7, disc 20.
+fn overhung_general(modes: Option<usize>) -> GeneralRotor {
+    let full = overhung_structure();
+    let n = full.dof_count();
+    let mut ez = DVector::zeros(n);
+    for node in 0..n / DOF_PER_NODE {
+        ez[DOF_PER_NODE * node + 1] = 1.0;
+    }
+    let gravity_full = &full.mass * ez * (-9.81);
+    let nodes = [0usize, 7, 14, 20];
+    let (matrices, gravity, at) = match modes {
+        Some(k) => {
+            let kept: Vec<usize> = nodes
+                .iter()
+                .flat_map(|&node| [DOF_PER_NODE * node, DOF_PER_NODE * node + 1])
+                .collect();
+            let r = craig_bampton(&full, &kept, k).unwrap();
+            let g = r.transform.transpose() * &gravity_full;
+            let at: Vec<Station> = (0..4).map(|i| Station::new(2 * i, 2 * i + 1)).collect();
+            (r.matrices, g, at)
+        }
+        None => (
+            full,
+            gravity_full,
+            nodes.iter().map(|&node| Station::node(node)).collect(),
+        ),
+    };
+    let model = Model::article();
+    let damper = |journal: Station| GeneralDamper {
+        journal,
+        damper: model.damper.clone(),
+        fluid: model.fluid.clone(),
+        current: None,
+    };
+    GeneralRotor {
+        matrices,
+        rotating_damping: None,
+        gravity: Some(gravity),
+        dampers: vec![damper(at[0]), damper(at[2])],
+        unbalances: vec![
+            RotorUnbalance {
+                at: at[1],
+                magnitude_kg_m: 1e-3,
+                phase_rad: 0.0,
+            },
+            RotorUnbalance {
+                at: at[3],
+                magnitude_kg_m: 5e-4,
+                phase_rad: 1.0,
+            },
+        ],
+        outputs: vec![at[1], at[3]],
+    }
+}
+
+/// R at both discs through a run-up across both free-damper critical speeds (220 and
+/// 323 rad/s) at 0 A, against the number of Craig–Bampton modes, and the cost of the
+/// 10-mode run-up against the Jeffcott core's (both from rest, 0 to 13 s, default
+/// tolerances). The convergence study runs at rtol 1e-10: at the default 1e-8 the full and
+/// reduced models differ by a few nm from their step sequences alone (measured: the full
+/// model moves 0.0014 μm from rtol 1e-8 to 1e-10, and 0.00002 μm from 1e-9 to 1e-10).
+#[test]
+fn reduced_run_up_converges_with_the_modes() {
+    let speed = SpeedSchedule::CosineRamp {
+        from_rad_s: 150.0,
+        to_rad_s: 350.0,
+        start_s: 10.2,
+        duration_s: 1.0,
+    };
+    let current = CurrentSchedule::Constant { current_a: 0.0 };
+    let run = |modes: Option<usize>, control: StepControl| {
+        let rotor = overhung_general(modes);
+        let options = RunUpOptions {
+            start_time_s: 0.0,
+            t_end_s: 13.0,
+            control,
+            ..RunUpOptions::default()
+        };
+        let t = Instant::now();
+        let run = run_up(&rotor, &speed, &current, &options).unwrap();
+        (run, t.elapsed().as_secs_f64())
+    };
+    let fine = StepControl {
+        rtol: 1e-10,
+        atol_m: 1e-13,
+        ..StepControl::default()
+    };
+    let (full, full_time) = run(None, fine);
+    let r_full: Vec<f64> = full
+        .outputs_max_radial_window
+        .iter()
+        .map(|e| e.value)
+        .collect();
+    println!("rtol 1e-10, atol 1e-13 m:");
+    println!(
+        "modes  size  R disc 7 (μm)  − R_full   R disc 20 (μm)  − R_full   steps  rejected     ms"
+    );
+    let mut errors = Vec::new();
+    for modes in [4usize, 8, 16] {
+        let (r, time) = run(Some(modes), fine);
+        let value: Vec<f64> = r
+            .outputs_max_radial_window
+            .iter()
+            .map(|e| e.value)
+            .collect();
+        println!(
+            "{modes:5}  {:4}  {:13.5}  {:+9.5}  {:14.5}  {:+9.5}  {:6}  {:8}  {:5.0}",
+            8 + modes,
+            value[0] * 1e6,
+            (value[0] - r_full[0]) * 1e6,
+            value[1] * 1e6,
+            (value[1] - r_full[1]) * 1e6,
+            r.stats.solver.steps,
+            r.stats.solver.rejected_steps,
+            time * 1e3
+        );
+        errors.push([(value[0] - r_full[0]).abs(), (value[1] - r_full[1]).abs()]);
+    }
+    println!(
+        " full    84  {:13.5}  {:>9}  {:14.5}  {:>9}  {:6}  {:8}  {:5.0}",
+        r_full[0] * 1e6,
+        "",
+        r_full[1] * 1e6,
+        "",
+        full.stats.solver.steps,
+        full.stats.solver.rejected_steps,
+        full_time * 1e3
+    );
+    for disc in 0..2 {
+        assert!(
+            errors[1][disc] < errors[0][disc] && errors[2][disc] < errors[1][disc],
+            "output {disc}: the error does not fall with the modes: {errors:?}"
+        );
+        assert!(
+            errors[2][disc] < 0.002e-6,
+            "output {disc}: 16 modes {:.5} μm off",
+            errors[2][disc] * 1e6
+        );
+    }
+
+    let (ten, ten_time) = run(Some(10), StepControl::default());
+    let t = Instant::now();
+    let jeffcott = jeffcott_core(&CurrentSchedule::Constant { current_a: 1.0 }, 0.0, 13.0);
+    let jeffcott_time = t.elapsed().as_secs_f64();
+    println!(
+        "cost of one run-up (default tolerances): 10 modes {:.0} ms ({} steps, {} film forces), \
+         Jeffcott core {:.0} ms ({} steps, {} film forces): {:.1}× (budget 5×)",
+        ten_time * 1e3,
+        ten.stats.solver.steps,
+        ten.stats.film_force_evaluations,
+        jeffcott_time * 1e3,
+        jeffcott.stats.solver.steps,
+        jeffcott.stats.film_force_evaluations,
+        ten_time / jeffcott_time
+    );
+}
+
+fn field_of(result: Result<GeneralRun>) -> String {
+    match result {
+        Err(MrsfdError::InvalidInput { field, .. }) => field,
+        other => panic!("expected an input error, got {other:?}"),
+    }
+}
+
+#[test]
+fn bad_input_is_named() {
+    let good = || jeffcott_general(2.5, FilmModel::Biviscous);
+    let speed = article_speed();
+    let current = CurrentSchedule::Constant { current_a: 1.0 };
+    let options = RunUpOptions {
+        start_time_s: 10.0,
+        t_end_s: 10.01,
+        ..RunUpOptions::default()
+    };
+    type Edit = Box<dyn Fn(&mut GeneralRotor)>;
+    let cases: Vec<(&str, Edit)> = vec![
+        (
+            "dampers[1].journal.y",
+            Box::new(|r| r.dampers[1].journal.y = 4),
+        ),
+        (
+            "dampers[0].journal.z",
+            Box::new(|r| r.dampers[0].journal.z = 2),
+        ),
+        (
+            "matrices.stiffness",
+            Box::new(|r| r.matrices.stiffness = DMatrix::zeros(3, 3)),
+        ),
+        (
+            "matrices.mass[1][1]",
+            Box::new(|r| r.matrices.mass[(1, 1)] = f64::NAN),
+        ),
+        ("matrices.mass", Box::new(|r| r.matrices.mass[(3, 3)] = 0.0)),
+        (
+            "matrices.mass[1][0]",
+            Box::new(|r| r.matrices.mass[(1, 0)] = 1.0),
+        ),
+        (
+            "rotating_damping",
+            Box::new(|r| r.rotating_damping = Some(DMatrix::zeros(4, 5))),
+        ),
+        ("gravity", Box::new(|r| r.gravity = Some(DVector::zeros(3)))),
+        (
+            "gravity[2]",
+            Box::new(|r| r.gravity.as_mut().unwrap()[2] = f64::INFINITY),
+        ),
+        ("unbalances[0].at.z", Box::new(|r| r.unbalances[0].at.z = 9)),
+        (
+            "unbalances[0].magnitude_kg_m",
+            Box::new(|r| r.unbalances[0].magnitude_kg_m = -1.0),
+        ),
+        ("outputs[0].y", Box::new(|r| r.outputs[0].y = 7)),
+        ("outputs", Box::new(|r| r.outputs.clear())),
+        (
+            "dampers[1].damper.clearance_m",
+            Box::new(|r| r.dampers[1].damper.clearance_m = f64::NAN),
+        ),
+        (
+            "dampers[0].fluid.viscosity_pa_s",
+            Box::new(|r| r.dampers[0].fluid.viscosity_pa_s = 0.0),
+        ),
+        (
+            "dampers[0].damper.film_model",
+            Box::new(|r| r.dampers[0].damper.film_model = FilmModel::Bingham),
+        ),
+        (
+            "dampers[1].current.current_a",
+            Box::new(|r| {
+                r.dampers[1].current = Some(CurrentSchedule::Constant { current_a: -1.0 })
+            }),
+        ),
+        // The disc free once the journals are held: no static position.
+        (
+            "matrices.stiffness",
+            Box::new(|r| {
+                for (i, j) in [(0, 0), (0, 2), (2, 0)] {
+                    r.matrices.stiffness[(i, j)] = 0.0;
+                }
+            }),
+        ),
+    ];
+    println!("bad input                              error names");
+    for (field, edit) in &cases {
+        let mut rotor = good();
+        edit(&mut rotor);
+        let named = field_of(run_up(&rotor, &speed, &current, &options));
+        println!("{field:38} {named}");
+        assert_eq!(&named, field);
+    }
+    let bad_options: Vec<(&str, RunUpOptions)> = vec![
+        (
+            "options.output",
+            RunUpOptions {
+                output: 1,
+                ..options.clone()
+            },
+        ),
+        (
+            "options.t_end_s",
+            RunUpOptions {
+                t_end_s: 9.0,
+                ..options.clone()
+            },
+        ),
+        (
+            "options.initial_state",
+            RunUpOptions {
+                initial: GeneralInitial::State(DVector::zeros(4)),
+                ..options.clone()
+            },
+        ),
+        (
+            "options.initial_state[5]",
+            RunUpOptions {
+                initial: GeneralInitial::State(DVector::from_fn(8, |i, _| {
+                    if i == 5 {
+                        f64::NAN
+                    } else {
+                        0.0
+                    }
+                })),
+                ..options.clone()
+            },
+        ),
+    ];
+    for (field, o) in &bad_options {
+        let named = field_of(run_up(&good(), &speed, &current, o));
+        println!("{field:38} {named}");
+        assert_eq!(&named, field);
+    }
+}
+
+/// A journal driven into its ring (no film, a large unbalance at the free-damper critical
+/// speed) ends the run with a contact error at the ring, not a solver failure.
+#[test]
+fn journal_at_the_ring_is_a_contact() {
+    let mut rotor = jeffcott_general(2.5, FilmModel::NoFilm);
+    rotor.unbalances[0].magnitude_kg_m = 0.05;
+    let result = run_up(
+        &rotor,
+        &SpeedSchedule::Constant { speed_rad_s: 169.4 },
+        &CurrentSchedule::Constant { current_a: 0.0 },
+        &RunUpOptions {
+            t_end_s: 5.0,
+            ..RunUpOptions::default()
+        },
+    );
+    match result {
+        Err(MrsfdError::Contact {
+            time_s,
+            radius_m,
+            clearance_m,
+            ..
+        }) => {
+            println!("contact at {time_s:.5} s, |r_D| = {radius_m:.6e} m");
+            assert!(time_s > 0.0 && time_s < 5.0);
+            assert!(
+                (radius_m - clearance_m).abs() < 1e-9,
+                "{radius_m} vs {clearance_m}"
+            );
+        }
+        other => panic!("expected a contact, got {other:?}"),
+    }
+}
