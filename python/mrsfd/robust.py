@@ -10,10 +10,9 @@ and reports, for each case, R of the robust schedule there against that case's o
 The core's optimizers (``_core.optimize``) minimize one phase's R and take no Python objective,
 so the searches on W run here, every value from the core:
 
-- ``"evolution"``: the rules of docs/theory/objective.md §3 re-implemented exactly (lattice,
-  corner order, ties, cache, design box and budget as ``optimize/evolution.rs`` and its
-  executor), one ``evaluate_batch`` call per iteration for its centre, its corners and every
-  case (per t_a: the speed is one per call);
+- ``"evolution"``: the core's evolution method (docs/theory/objective.md §3,
+  ``_core.evolution_minimize``) on W, one ``evaluate_batch`` call per iteration for its new
+  points and every case (per t_a: the speed is one per call);
 - ``"nelder-mead"``: ``scipy.optimize.minimize(method="Nelder-Mead")`` with the core's first
   simplex (the start, and the start plus each edge along its axis), ``xatol = accuracy`` and no
   value tolerance (docs/theory/objective.md §5); a point outside the box is +∞ without a run, as
@@ -584,58 +583,44 @@ class _Evaluator:
 
 
 class _Evolution:
-    """docs/theory/objective.md §3, rule for rule (crates/mrsfd-core/src/optimize/evolution.rs):
-    points on the lattice start + k·h with h the half edge, so halving (k doubled, h halved) is
-    exact and a moved cube revisits old points bit for bit."""
+    """docs/theory/objective.md §3, run by the core's own method (``_core.evolution_minimize``:
+    crates/mrsfd-core/src/optimize/evolution.rs and its executor, the same lattice, corner
+    order, ties, cache and box as ``mrsfd.optimize``), every value of W from Python."""
 
     def __init__(
-        self, start: tuple[float, float], edges: tuple[float, float], accuracy: float
+        self, start: tuple[float, float], edges: tuple[float, float], accuracy: float, box: Box
     ) -> None:
-        self.start, self.edges, self.accuracy = start, edges, accuracy
-        self.k = [0, 0]
-        self.halvings = 0
+        self.start, self.edges, self.accuracy, self.box = start, edges, accuracy, box
+        #: ± half the final edges, once the search has ended (docs/theory/objective.md §3).
+        self.uncertainty: tuple[float, float] | None = None
 
-    def half_edges(self) -> tuple[float, float]:
-        scale = 0.5 ** (self.halvings + 1)
-        return (self.edges[0] * scale, self.edges[1] * scale)
-
-    def point(self, k: Sequence[int]) -> tuple[float, float]:
-        h = self.half_edges()
-        return (self.start[0] + k[0] * h[0], self.start[1] + k[1] * h[1])
+    def half_edges(self) -> tuple[float, float] | None:
+        return self.uncertainty
 
     def run(self, ev: _Evaluator) -> str:
-        while True:
-            # Corner j: +½ edge in variable i when bit i of j is set; (−,−), (+,−), (−,+), (+,+).
-            corners = [
-                [self.k[0] + (1 if j & 1 else -1), self.k[1] + (1 if j & 2 else -1)]
-                for j in range(4)
-            ]
-            points = [self.point(self.k)] + [self.point(c) for c in corners]
-            values = ev.evaluate(points)
-            best = 0
-            for i in range(1, 5):  # strict: the centre wins ties, then the first corner
-                if values[i] < values[best]:
-                    best = i
-            scale = 0.5**self.halvings
-            edges = [self.edges[0] * scale, self.edges[1] * scale]
-            if best > 0:
-                self.k = corners[best - 1]
-                step = "moved"
-            elif all(e < self.accuracy for e in edges):
-                step = "converged"
-            else:
-                if any(abs(k) >= 2**51 for k in self.k):
-                    raise _invalid(
-                        "optimize.accuracy",
-                        self.accuracy,
-                        "not so small against the edges and the distance travelled that the "
-                        "hypercube lattice overflows; use a larger accuracy",
-                    )
-                self.halvings += 1
-                self.k = [2 * k for k in self.k]
-                step = "halved"
-            if step == "converged":
-                return "converged"
+        (t_lo, dt_lo), (t_hi, dt_hi) = self.box
+
+        def batch(points: np.ndarray) -> list[float]:
+            return ev.evaluate([(float(p[0]), float(p[1])) for p in points])
+
+        try:
+            raw = _core.evolution_minimize(
+                batch,
+                list(self.start),
+                list(self.edges),
+                self.accuracy,
+                [t_lo, dt_lo],
+                [t_hi, dt_hi],
+                None,  # the budget is the evaluator's: it counts what W cost
+            )
+        except _Stop as stop:
+            partial = getattr(stop, "partial", None)
+            if isinstance(partial, dict) and partial.get("uncertainty") is not None:
+                self.uncertainty = tuple(partial["uncertainty"])  # type: ignore[assignment]
+            raise
+        if raw.get("uncertainty") is not None:
+            self.uncertainty = tuple(raw["uncertainty"])  # type: ignore[assignment]
+        return str(raw["termination"])
 
 
 def _nelder_mead(
@@ -710,7 +695,7 @@ def _search_worst_case(
     try:
         if method == "evolution":
             assert start is not None
-            evolution = _Evolution(start, s.edges, s.accuracy)
+            evolution = _Evolution(start, s.edges, s.accuracy, s.box)
             termination = evolution.run(ev)
         elif method == "nelder-mead":
             assert start is not None
