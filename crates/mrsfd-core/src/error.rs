@@ -71,6 +71,23 @@ pub enum MrsfdError {
 }
 
 impl MrsfdError {
+    /// An input error of a part, with the part's place in front of its field name
+    /// (`dampers[1]` + `fluid.viscosity_pa_s`); other errors unchanged.
+    pub fn prefixed(self, prefix: &str) -> Self {
+        match self {
+            MrsfdError::InvalidInput {
+                field,
+                value,
+                allowed,
+            } => MrsfdError::InvalidInput {
+                field: format!("{prefix}.{field}"),
+                value,
+                allowed,
+            },
+            other => other,
+        }
+    }
+
     pub fn invalid(field: &str, value: impl ToString, allowed: &str) -> Self {
         MrsfdError::InvalidInput {
             field: field.to_string(),

@@ -299,7 +299,7 @@ fn check_lead_in(start: f64, field: &str, speed_pieces: &[SpeedPiece]) -> Result
 /// 100 ε (|t| + |h|) of the current time as reached, so a segment that short cannot be
 /// integrated. Merging within 1000 ε |t| keeps a 10× margin; the first time of a cluster is
 /// kept, and `end` stays the last time.
-fn merge_close_times(times: &mut Vec<f64>, end: f64) {
+pub(crate) fn merge_close_times(times: &mut Vec<f64>, end: f64) {
     times.sort_by(f64::total_cmp);
     let resolution = |t: f64| 1e3 * f64::EPSILON * t.abs();
     let mut merged: Vec<f64> = Vec::with_capacity(times.len());

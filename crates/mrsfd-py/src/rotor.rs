@@ -4,7 +4,6 @@
 //! core's to check (docs/theory/multi-dof.md §8).
 
 use crate::errors::{boundary, invalid, to_py};
-use mrsfd_core::error::MrsfdError;
 use mrsfd_core::rotor::response::check_unbalances;
 use mrsfd_core::rotor::{
     campbell, critical_speeds, damped_modes, unbalance_response, undamped_modes, Bearing, Disc,
@@ -187,22 +186,6 @@ fn matrix_from(t: &Table<'_>, key: &str) -> PyResult<DMatrix<f64>> {
     Ok(DMatrix::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)]))
 }
 
-/// The core names the matrix "m"; the dict has it under "matrices.m".
-fn under_matrices(e: MrsfdError) -> MrsfdError {
-    match e {
-        MrsfdError::InvalidInput {
-            field,
-            value,
-            allowed,
-        } => MrsfdError::InvalidInput {
-            field: format!("matrices.{field}"),
-            value,
-            allowed,
-        },
-        other => other,
-    }
-}
-
 /// A validated shaft model and its unbalances from the rotor dict: either `elements` (with
 /// `discs`, `bearings`, an optional default `material`) or `matrices` {m, k, c, g}.
 fn shaft_from(obj: &Bound<'_, PyAny>) -> PyResult<(ShaftModel, Vec<Unbalance>)> {
@@ -227,7 +210,7 @@ fn shaft_from(obj: &Bound<'_, PyAny>) -> PyResult<(ShaftModel, Vec<Unbalance>)> 
             matrix_from(&t, "c")?,
             matrix_from(&t, "g")?,
         )
-        .map_err(|e| to_py(under_matrices(e)))?;
+        .map_err(|e| to_py(e.prefixed("matrices")))?;
         check_unbalances(&unbalances, model.node_count()).map_err(to_py)?;
         return Ok((model, unbalances));
     }

@@ -172,7 +172,7 @@ impl GeneralRotor {
         for (i, d) in self.dampers.iter().enumerate() {
             let field = format!("dampers[{i}]");
             d.journal.validate(&format!("{field}.journal"), n)?;
-            d.film_model().validate().map_err(|e| prefixed(e, &field))?;
+            d.film_model().validate().map_err(|e| e.prefixed(&field))?;
             match d.damper.film_model {
                 FilmModel::Bingham => {
                     return Err(MrsfdError::invalid(
@@ -193,7 +193,7 @@ impl GeneralRotor {
                 _ => {}
             }
             if let Some(c) = &d.current {
-                c.validate().map_err(|e| prefixed(e, &field))?;
+                c.validate().map_err(|e| e.prefixed(&field))?;
                 if matches!(c, CurrentSchedule::Feedback(_)) {
                     return Err(feedback_refused(&format!("{field}.current")));
                 }
@@ -232,20 +232,4 @@ pub(crate) fn feedback_refused(field: &str) -> MrsfdError {
         "a schedule fixed in advance (constant, ramp, table, pchip, speed table): feedback \
          laws are not yet supported on the general rotor",
     )
-}
-
-/// An input error of a part, with the part's place in front of its field name.
-fn prefixed(e: MrsfdError, prefix: &str) -> MrsfdError {
-    match e {
-        MrsfdError::InvalidInput {
-            field,
-            value,
-            allowed,
-        } => MrsfdError::InvalidInput {
-            field: format!("{prefix}.{field}"),
-            value,
-            allowed,
-        },
-        other => other,
-    }
 }

@@ -14,7 +14,7 @@ use crate::roots::falling_zero;
 use crate::schedule::{
     piece_index, speed_at, time_in_range, CurrentPiece, CurrentSchedule, SpeedPiece, SpeedSchedule,
 };
-use crate::simulate::Extremum;
+use crate::simulate::{merge_close_times, Extremum};
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use nalgebra::{DMatrix, DVector};
 use std::cell::{Cell, RefCell};
@@ -100,25 +100,6 @@ pub struct GeneralRun {
     pub min_film_thickness: Vec<Extremum>,
     pub history: Option<GeneralHistory>,
     pub stats: RunStats,
-}
-
-/// Times closer than the integrator resolves are one (as `simulate.rs`): 1000 ε |t|.
-fn merge_close_times(times: &mut Vec<f64>, end: f64) {
-    times.sort_by(f64::total_cmp);
-    let resolution = |t: f64| 1e3 * f64::EPSILON * t.abs();
-    let mut merged: Vec<f64> = Vec::with_capacity(times.len());
-    for &t in times.iter() {
-        match merged.last() {
-            Some(&last) if t - last <= resolution(t) => {}
-            _ => merged.push(t),
-        }
-    }
-    if let Some(last) = merged.last_mut() {
-        if end - *last <= resolution(end) {
-            *last = end;
-        }
-    }
-    *times = merged;
 }
 
 struct Peak(Extremum);
