@@ -308,7 +308,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         try:
             with _DeferredSigint():
-                import mrsfd.config  # noqa: F401 (NumPy, pandas and the core)
+                import pandas  # noqa: F401 (a signal inside its C import is an ImportError)
+
+                import mrsfd.config  # noqa: F401 (NumPy and the core)
         except ImportError as exc:
             return _fail(exc, EXIT_FAILURE)
         if _DeferredSigint.noted:  # during this module's import or the package's
