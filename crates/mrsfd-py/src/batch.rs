@@ -111,14 +111,7 @@ pub(crate) fn evaluate_batch<'py>(
         out.set_item("status", status.into_pyarray(py))?;
         out.set_item("message", messages)?;
         out.set_item("wall_time_s", wall)?;
-        if cancelled > 0 || run.signal.is_some() {
-            let message = format!(
-                "interrupted: {} of {n} points finished, {cancelled} cancelled (status 4)",
-                n - cancelled
-            );
-            return Err(interrupted(py, run.signal, message, Some(out.into_any())));
-        }
-        Ok(out)
+        finish(py, out, n, cancelled, run.signal)
     })
 }
 
@@ -224,13 +217,24 @@ pub(crate) fn simulate_batch<'py>(
         out.set_item("status", status.into_pyarray(py))?;
         out.set_item("message", messages)?;
         out.set_item("wall_time_s", wall)?;
-        if cancelled > 0 || run.signal.is_some() {
-            let message = format!(
-                "interrupted: {} of {n} points finished, {cancelled} cancelled (status 4)",
-                n - cancelled
-            );
-            return Err(interrupted(py, run.signal, message, Some(out.into_any())));
-        }
-        Ok(out)
+        finish(py, out, n, cancelled, run.signal)
     })
+}
+
+/// A batch's table, or `Interrupted` carrying it when points were cancelled or a signal came.
+fn finish<'py>(
+    py: Python<'py>,
+    out: Bound<'py, PyDict>,
+    n: usize,
+    cancelled: usize,
+    signal: Option<PyErr>,
+) -> PyResult<Bound<'py, PyDict>> {
+    if cancelled > 0 || signal.is_some() {
+        let message = format!(
+            "interrupted: {} of {n} points finished, {cancelled} cancelled (status 4)",
+            n - cancelled
+        );
+        return Err(interrupted(py, signal, message, Some(out.into_any())));
+    }
+    Ok(out)
 }

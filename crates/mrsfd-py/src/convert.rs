@@ -20,7 +20,7 @@ fn named(path: &str) -> String {
 }
 
 /// "<repr of the value> (allowed: <allowed>)", in the core's wording.
-fn given(v: &Bound<'_, PyAny>, allowed: &str) -> String {
+pub(crate) fn given(v: &Bound<'_, PyAny>, allowed: &str) -> String {
     let shown = v
         .repr()
         .map(|r| r.to_string())
@@ -29,13 +29,13 @@ fn given(v: &Bound<'_, PyAny>, allowed: &str) -> String {
 }
 
 /// A dict section with its path, which checks for unknown and missing keys.
-struct Section<'py> {
-    dict: Bound<'py, PyDict>,
-    path: String,
+pub(crate) struct Section<'py> {
+    pub(crate) dict: Bound<'py, PyDict>,
+    pub(crate) path: String,
 }
 
 impl<'py> Section<'py> {
-    fn new(obj: &Bound<'py, PyAny>, path: &str) -> PyResult<Self> {
+    pub(crate) fn new(obj: &Bound<'py, PyAny>, path: &str) -> PyResult<Self> {
         let dict = obj
             .cast::<PyDict>()
             .map_err(|_| invalid(&named(path), &given(obj, "a table (dict)")))?
@@ -46,7 +46,7 @@ impl<'py> Section<'py> {
         })
     }
 
-    fn field(&self, key: &str) -> String {
+    pub(crate) fn field(&self, key: &str) -> String {
         if self.path.is_empty() {
             key.to_string()
         } else {
@@ -54,7 +54,7 @@ impl<'py> Section<'py> {
         }
     }
 
-    fn check_keys(&self, allowed: &[&str]) -> PyResult<()> {
+    pub(crate) fn check_keys(&self, allowed: &[&str]) -> PyResult<()> {
         for key in self.dict.keys() {
             let k: String = key
                 .extract()
@@ -69,44 +69,44 @@ impl<'py> Section<'py> {
         Ok(())
     }
 
-    fn get_opt(&self, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+    pub(crate) fn get_opt(&self, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
         match self.dict.get_item(key)? {
             Some(v) if !v.is_none() => Ok(Some(v)),
             _ => Ok(None),
         }
     }
 
-    fn get(&self, key: &str) -> PyResult<Bound<'py, PyAny>> {
+    pub(crate) fn get(&self, key: &str) -> PyResult<Bound<'py, PyAny>> {
         self.get_opt(key)?
             .ok_or_else(|| invalid(&self.field(key), "missing (required)"))
     }
 
-    fn number(&self, key: &str, v: &Bound<'py, PyAny>) -> PyResult<f64> {
+    pub(crate) fn number(&self, key: &str, v: &Bound<'py, PyAny>) -> PyResult<f64> {
         v.extract::<f64>()
             .map_err(|_| invalid(&self.field(key), &given(v, "a number")))
     }
 
-    fn f64(&self, key: &str) -> PyResult<f64> {
+    pub(crate) fn f64(&self, key: &str) -> PyResult<f64> {
         self.number(key, &self.get(key)?)
     }
 
-    fn f64_opt(&self, key: &str) -> PyResult<Option<f64>> {
+    pub(crate) fn f64_opt(&self, key: &str) -> PyResult<Option<f64>> {
         self.get_opt(key)?.map(|v| self.number(key, &v)).transpose()
     }
 
-    fn string(&self, key: &str) -> PyResult<String> {
+    pub(crate) fn string(&self, key: &str) -> PyResult<String> {
         let v = self.get(key)?;
         v.extract::<String>()
             .map_err(|_| invalid(&self.field(key), &given(&v, "a string")))
     }
 
-    fn vec(&self, key: &str) -> PyResult<Vec<f64>> {
+    pub(crate) fn vec(&self, key: &str) -> PyResult<Vec<f64>> {
         let v = self.get(key)?;
         v.extract::<Vec<f64>>()
             .map_err(|_| invalid(&self.field(key), &given(&v, "a list of numbers")))
     }
 
-    fn sub(&self, key: &str) -> PyResult<Section<'py>> {
+    pub(crate) fn sub(&self, key: &str) -> PyResult<Section<'py>> {
         Section::new(&self.get(key)?, &self.field(key))
     }
 }

@@ -3,6 +3,7 @@
 //! Keys carry their SI units; unknown and missing keys are refused by name, ranges are the
 //! core's to check (docs/theory/multi-dof.md §8).
 
+use crate::convert::{given, Section};
 use crate::errors::{boundary, invalid, to_py};
 use mrsfd_core::rotor::response::check_unbalances;
 use mrsfd_core::rotor::{
@@ -15,106 +16,35 @@ use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-/// A dict with its path ("bearings[1]"), refusing unknown and missing keys by name.
-struct Table<'py> {
-    dict: Bound<'py, PyDict>,
-    path: String,
-}
-
-fn shown(v: &Bound<'_, PyAny>) -> String {
-    v.repr()
-        .map(|r| r.to_string())
-        .unwrap_or_else(|_| "the value".into())
-}
-
-impl<'py> Table<'py> {
-    fn new(obj: &Bound<'py, PyAny>, path: &str) -> PyResult<Self> {
-        let dict = obj
-            .cast::<PyDict>()
-            .map_err(|_| invalid(path, &format!("{} (allowed: a table (dict))", shown(obj))))?
-            .clone();
-        Ok(Table {
-            dict,
-            path: path.to_string(),
-        })
+/// What the shaft's dicts need beyond the model's sections: defaults, node numbers and lists
+/// of tables ("bearings[1]").
+impl<'py> Section<'py> {
+    pub(crate) fn f64_or(&self, key: &str, default: f64) -> PyResult<f64> {
+        self.get_opt(key)?
+            .map_or(Ok(default), |v| self.number(key, &v))
     }
 
-    fn field(&self, key: &str) -> String {
-        if self.path.is_empty() {
-            key.to_string()
-        } else {
-            format!("{}.{key}", self.path)
-        }
-    }
-
-    fn check_keys(&self, allowed: &[&str]) -> PyResult<()> {
-        for key in self.dict.keys() {
-            let k: String = key.extract().map_err(|_| {
-                invalid(
-                    &self.path,
-                    &format!("{} (allowed: string keys)", shown(&key)),
-                )
-            })?;
-            if !allowed.contains(&k.as_str()) {
-                return Err(invalid(
-                    &self.field(&k),
-                    &format!("unknown key (allowed: {})", allowed.join(", ")),
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    fn opt(&self, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
-        Ok(self.dict.get_item(key)?.filter(|v| !v.is_none()))
-    }
-
-    fn get(&self, key: &str) -> PyResult<Bound<'py, PyAny>> {
-        self.opt(key)?
-            .ok_or_else(|| invalid(&self.field(key), "missing (required)"))
-    }
-
-    fn number(&self, key: &str, v: &Bound<'py, PyAny>) -> PyResult<f64> {
-        v.extract::<f64>().map_err(|_| {
-            invalid(
-                &self.field(key),
-                &format!("{} (allowed: a number)", shown(v)),
-            )
-        })
-    }
-
-    fn f64(&self, key: &str) -> PyResult<f64> {
-        self.number(key, &self.get(key)?)
-    }
-
-    fn f64_or(&self, key: &str, default: f64) -> PyResult<f64> {
-        self.opt(key)?.map_or(Ok(default), |v| self.number(key, &v))
-    }
-
-    fn node(&self) -> PyResult<usize> {
+    pub(crate) fn node(&self) -> PyResult<usize> {
         let v = self.get("node")?;
         v.extract::<usize>().map_err(|_| {
             invalid(
                 &self.field("node"),
-                &format!("{} (allowed: a node number, an integer ≥ 0)", shown(&v)),
+                &given(&v, "a node number, an integer ≥ 0"),
             )
         })
     }
 
     /// The tables of a list under `key` (absent: none), each with its path `key[i]`.
-    fn list(&self, key: &str) -> PyResult<Vec<Table<'py>>> {
-        let Some(v) = self.opt(key)? else {
+    pub(crate) fn list(&self, key: &str) -> PyResult<Vec<Section<'py>>> {
+        let Some(v) = self.get_opt(key)? else {
             return Ok(Vec::new());
         };
-        let list = v.cast::<PyList>().map_err(|_| {
-            invalid(
-                &self.field(key),
-                &format!("{} (allowed: a list of tables)", shown(&v)),
-            )
-        })?;
+        let list = v
+            .cast::<PyList>()
+            .map_err(|_| invalid(&self.field(key), &given(&v, "a list of tables")))?;
         list.iter()
             .enumerate()
-            .map(|(i, item)| Table::new(&item, &format!("{}[{i}]", self.field(key))))
+            .map(|(i, item)| Section::new(&item, &format!("{}[{i}]", self.field(key))))
             .collect()
     }
 }
@@ -127,10 +57,10 @@ const MATERIAL_KEYS: [&str; 4] = [
 ];
 
 /// ρ, E and either G or ν (not both).
-fn material_from(t: &Table<'_>) -> PyResult<Material> {
+fn material_from(t: &Section<'_>) -> PyResult<Material> {
     t.check_keys(&MATERIAL_KEYS)?;
     let (rho, e) = (t.f64("density_kg_per_m3")?, t.f64("youngs_modulus_pa")?);
-    match (t.opt("shear_modulus_pa")?, t.opt("poisson_ratio")?) {
+    match (t.get_opt("shear_modulus_pa")?, t.get_opt("poisson_ratio")?) {
         (Some(g), None) => Ok(Material {
             density_kg_per_m3: rho,
             youngs_modulus_pa: e,
@@ -153,7 +83,7 @@ fn material_from(t: &Table<'_>) -> PyResult<Material> {
     }
 }
 
-fn unbalances_from(top: &Table<'_>) -> PyResult<Vec<Unbalance>> {
+fn unbalances_from(top: &Section<'_>) -> PyResult<Vec<Unbalance>> {
     top.list("unbalances")?
         .iter()
         .map(|u| {
@@ -174,7 +104,7 @@ fn unbalances_from(top: &Table<'_>) -> PyResult<Vec<Unbalance>> {
         .collect()
 }
 
-fn matrix_from(t: &Table<'_>, key: &str) -> PyResult<DMatrix<f64>> {
+fn matrix_from(t: &Section<'_>, key: &str) -> PyResult<DMatrix<f64>> {
     let v = t.get(key)?;
     let a: PyReadonlyArray2<'_, f64> = v.extract().map_err(|_| {
         invalid(
@@ -189,20 +119,20 @@ fn matrix_from(t: &Table<'_>, key: &str) -> PyResult<DMatrix<f64>> {
 /// A validated shaft model and its unbalances from the rotor dict: either `elements` (with
 /// `discs`, `bearings`, an optional default `material`) or `matrices` {m, k, c, g}.
 fn shaft_from(obj: &Bound<'_, PyAny>) -> PyResult<(ShaftModel, Vec<Unbalance>)> {
-    let mut top = Table::new(obj, "rotor")?;
+    let mut top = Section::new(obj, "rotor")?;
     top.path.clear(); // the keys are named from the top: "bearings[1].node"
     top_keys(&top)?;
     let unbalances = unbalances_from(&top)?;
-    if let Some(m) = top.opt("matrices")? {
+    if let Some(m) = top.get_opt("matrices")? {
         for key in ["elements", "discs", "bearings", "material"] {
-            if top.opt(key)?.is_some() {
+            if top.get_opt(key)?.is_some() {
                 return Err(invalid(
                     key,
                     "not with matrices (allowed: elements, discs, bearings or matrices)",
                 ));
             }
         }
-        let t = Table::new(&m, "matrices")?;
+        let t = Section::new(&m, "matrices")?;
         t.check_keys(&["m", "k", "c", "g"])?;
         let model = ShaftModel::from_matrices(
             matrix_from(&t, "m")?,
@@ -214,8 +144,8 @@ fn shaft_from(obj: &Bound<'_, PyAny>) -> PyResult<(ShaftModel, Vec<Unbalance>)> 
         check_unbalances(&unbalances, model.node_count()).map_err(to_py)?;
         return Ok((model, unbalances));
     }
-    let default_material = match top.opt("material")? {
-        Some(m) => material_from(&Table::new(&m, "material")?)?,
+    let default_material = match top.get_opt("material")? {
+        Some(m) => material_from(&Section::new(&m, "material")?)?,
         None => Material::steel(),
     };
     let elements = top
@@ -228,8 +158,8 @@ fn shaft_from(obj: &Bound<'_, PyAny>) -> PyResult<(ShaftModel, Vec<Unbalance>)> 
                 "inner_diameter_m",
                 "material",
             ])?;
-            let material = match e.opt("material")? {
-                Some(m) => material_from(&Table::new(&m, &e.field("material"))?)?,
+            let material = match e.get_opt("material")? {
+                Some(m) => material_from(&Section::new(&m, &e.field("material"))?)?,
                 None => default_material,
             };
             Ok(ShaftElement {
@@ -296,7 +226,7 @@ fn shaft_from(obj: &Bound<'_, PyAny>) -> PyResult<(ShaftModel, Vec<Unbalance>)> 
     Ok((ShaftModel::new(layout).map_err(to_py)?, unbalances))
 }
 
-fn top_keys(top: &Table<'_>) -> PyResult<()> {
+fn top_keys(top: &Section<'_>) -> PyResult<()> {
     top.check_keys(&[
         "elements",
         "discs",
