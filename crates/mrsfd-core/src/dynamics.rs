@@ -63,14 +63,14 @@ const JOURNAL_STEP_CAP: f64 = 1e-5;
 
 /// The journal Newton stops when its step is below max(relative |w|, per_speed ω).
 #[derive(Debug, Clone, Copy)]
-struct JournalTolerance {
-    relative: f64,
+pub(crate) struct JournalTolerance {
+    pub(crate) relative: f64,
     /// m/s per rad/s.
-    per_speed: f64,
+    pub(crate) per_speed: f64,
 }
 
 impl JournalTolerance {
-    fn matching(rtol: f64, atol_m: f64, clearance: f64) -> Self {
+    pub(crate) fn matching(rtol: f64, atol_m: f64, clearance: f64) -> Self {
         let k = 0.1 / FILM_JACOBIAN_ERROR;
         JournalTolerance {
             relative: (k * rtol).min(JOURNAL_STEP_CAP),

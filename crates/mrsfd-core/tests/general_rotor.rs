@@ -443,7 +443,19 @@ fn bad_input_is_named() {
             "matrices.mass[1][1]",
             Box::new(|r| r.matrices.mass[(1, 1)] = f64::NAN),
         ),
-        ("matrices.mass", Box::new(|r| r.matrices.mass[(3, 3)] = 0.0)),
+        // A journal massless in z only; a massless disc; a mass matrix not positive definite.
+        (
+            "dampers[0].journal",
+            Box::new(|r| r.matrices.mass[(3, 3)] = 0.0),
+        ),
+        (
+            "matrices.mass[0][0]",
+            Box::new(|r| r.matrices.mass[(0, 0)] = 0.0),
+        ),
+        (
+            "matrices.mass",
+            Box::new(|r| r.matrices.mass[(0, 0)] = -1.0),
+        ),
         (
             "matrices.mass[1][0]",
             Box::new(|r| r.matrices.mass[(1, 0)] = 1.0),
@@ -573,5 +585,82 @@ fn journal_at_the_ring_is_a_contact() {
             );
         }
         other => panic!("expected a contact, got {other:?}"),
+    }
+}
+
+/// The article's Jeffcott rotor through the general model with a massless journal (§16.6)
+/// and a settled start (§16.7) gives the core's R (default options: the settled orbit at the
+/// first breakpoint, ψ = 240°) within 0.01 μm at 1 A, 0 A, the sudden switch-off at 10.67 s
+/// and the drop (10.5 s, 0.6 s); and its settled state is the core's shooting solution.
+#[test]
+fn jeffcott_rotor_through_the_general_model() {
+    let drop = |t: f64, dt: f64| CurrentSchedule::LinearRamp {
+        from_a: 1.0,
+        to_a: 0.0,
+        start_s: t,
+        duration_s: dt,
+    };
+    let cases = [
+        ("1 A", CurrentSchedule::Constant { current_a: 1.0 }),
+        ("0 A", CurrentSchedule::Constant { current_a: 0.0 }),
+        ("switch-off 10.67 s", drop(10.67, 0.0)),
+        ("drop (10.5, 0.6)", drop(10.5, 0.6)),
+    ];
+    let rotor = jeffcott_general(0.0, FilmModel::Biviscous);
+    println!(
+        "schedule             R core (μm)   R general (μm)  difference (μm)  ms core  ms general"
+    );
+    for (name, current) in &cases {
+        let t = Instant::now();
+        let core = simulate(
+            &Model::article(),
+            &article_speed(),
+            current,
+            &SimulationOptions {
+                record: false,
+                ..SimulationOptions::default()
+            },
+        )
+        .unwrap();
+        let core_ms = t.elapsed().as_secs_f64() * 1e3;
+        let t = Instant::now();
+        let general = run_up(
+            &rotor,
+            &article_speed(),
+            current,
+            &RunUpOptions {
+                initial: GeneralInitial::Settled,
+                start_time_s: core.start_time,
+                t_end_s: 13.0,
+                ..RunUpOptions::default()
+            },
+        )
+        .unwrap();
+        let general_ms = t.elapsed().as_secs_f64() * 1e3;
+        let (a, b) = (
+            core.max_radial_window.value,
+            general.max_radial_window.value,
+        );
+        println!(
+            "{name:20} {:12.5}  {:14.5}  {:+15.5}  {core_ms:7.0}  {general_ms:9.0}",
+            a * 1e6,
+            b * 1e6,
+            (b - a) * 1e6
+        );
+        assert!((b - a).abs() < 0.01e-6, "{name}: {:.5} μm", (b - a) * 1e6);
+        // The settled start: (y, z, y_D, z_D, ẏ, ż) against the core's (y, z, ẏ, ż, y_D, z_D).
+        let x = &general.initial_state;
+        let c = core.initial_state;
+        let same = [(0, 0), (1, 1), (2, 4), (3, 5), (4, 2), (5, 3)];
+        let scale = Model::article().damper.clearance_m;
+        for (g, k) in same {
+            let speed_scale = if g >= 4 { 150.0 } else { 1.0 };
+            assert!(
+                (x[g] - c[k]).abs() < 1e-6 * scale * speed_scale,
+                "{name}: settled state [{g}] {} against the core's {}",
+                x[g],
+                c[k]
+            );
+        }
     }
 }

@@ -10,11 +10,19 @@
 //! - `model.rs`: the rotor (structure, stations, dampers, unbalances, gravity), validated.
 //! - `equations.rs`: the first-order equations, their analytic Jacobian, the static state.
 //! - `run.rs`: the run-up (segments between breakpoints, BDF, R on the dense output).
+//! - `batch.rs`: many run-ups (schedules, phases) in parallel.
+//! - `stations.rs`: an FE rotor with dampers at nodes made into a general rotor (reduced or not).
 
+pub mod batch;
 pub mod equations;
 pub mod model;
 pub mod run;
+pub mod stations;
 
+pub use batch::{run_up_batch, GeneralCase};
 pub use equations::Equations;
 pub use model::{GeneralDamper, GeneralRotor, RotorUnbalance, Station};
-pub use run::{run_up, GeneralHistory, GeneralInitial, GeneralRun, RunStats, RunUpOptions};
+pub use run::{
+    run_up, GeneralHistory, GeneralInitial, GeneralRun, RunStats, RunUpOptions, Settling,
+};
+pub use stations::{AssembledRotor, DamperStation, RotorOnDampers};

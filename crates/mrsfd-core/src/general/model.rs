@@ -84,8 +84,8 @@ pub struct RotorUnbalance {
 /// M p̈ + (C + ω G) ṗ + (K + ω H) p = f_u(t) + f_g + f_p + Σ_d E_d F_d (§16.2).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GeneralRotor {
-    /// M (symmetric positive definite: every coordinate carries mass), C, K (cage springs
-    /// included), G.
+    /// M (symmetric; positive definite but on the massless journals, whose rows and columns
+    /// are zero), C, K (cage springs included), G.
     pub matrices: Matrices,
     /// H: the circulatory stiffness per unit speed of rotating (internal) damping, the
     /// ω b_M J terms of the Jeffcott rotor (rotor.md §3); None: zero.
@@ -101,6 +101,26 @@ pub struct GeneralRotor {
 impl GeneralRotor {
     pub fn dof_count(&self) -> usize {
         self.matrices.mass.nrows()
+    }
+
+    /// The coordinates whose rows and columns of M are zero (massless journals, §16.6).
+    pub fn massless_coordinates(&self) -> Vec<usize> {
+        let m = &self.matrices.mass;
+        (0..m.nrows())
+            .filter(|&i| (0..m.ncols()).all(|j| m[(i, j)] == 0.0 && m[(j, i)] == 0.0))
+            .collect()
+    }
+
+    /// The distinct massless journal stations, in the order of their first damper.
+    pub fn massless_journals(&self) -> Vec<Station> {
+        let massless = self.massless_coordinates();
+        let mut out: Vec<Station> = Vec::new();
+        for d in &self.dampers {
+            if massless.contains(&d.journal.y) && !out.contains(&d.journal) {
+                out.push(d.journal);
+            }
+        }
+        out
     }
 
     /// Check every item; the error names the first bad one.
@@ -149,13 +169,65 @@ impl GeneralRotor {
                 }
             }
         }
-        if Cholesky::new(m.mass.clone()).is_none() {
+        let massless = self.massless_coordinates();
+        for (i, d) in self.dampers.iter().enumerate() {
+            let (y, z) = (
+                massless.contains(&d.journal.y),
+                massless.contains(&d.journal.z),
+            );
+            if d.journal.y < n && d.journal.z < n && y != z {
+                return Err(MrsfdError::invalid(
+                    &format!("dampers[{i}].journal"),
+                    format!("y {} mass, z {}", has(!y), has(!z)),
+                    "a journal whose y and z both carry mass or are both massless",
+                ));
+            }
+        }
+        for &i in &massless {
+            let at_journal = self
+                .dampers
+                .iter()
+                .any(|d| d.journal.y == i || d.journal.z == i);
+            if !at_journal {
+                return Err(MrsfdError::invalid(
+                    &format!("matrices.mass[{i}][{i}]"),
+                    0.0,
+                    "a positive mass: only a damper's journal may be massless (its velocity \
+                     then follows from its equations, multi-dof.md §16.6)",
+                ));
+            }
+        }
+        let massive: Vec<usize> = (0..n).filter(|i| !massless.contains(i)).collect();
+        let m_mm = DMatrix::from_fn(massive.len(), massive.len(), |i, j| {
+            m.mass[(massive[i], massive[j])]
+        });
+        if massive.is_empty() || Cholesky::new(m_mm).is_none() {
             return Err(MrsfdError::invalid(
                 "matrices.mass",
                 "not positive definite",
-                "a symmetric positive definite mass matrix (every coordinate carries mass, \
-                 the journals included)",
+                "a symmetric mass matrix, positive definite on every coordinate but the \
+                 massless journals (whose rows and columns are zero)",
             ));
+        }
+        // Two massless journals coupled through their velocities would need one joint solve.
+        let journals = self.massless_journals();
+        for (a, ja) in journals.iter().enumerate() {
+            for jb in &journals[a + 1..] {
+                for (name, mat) in [("damping", &m.damping), ("gyroscopic", &m.gyroscopic)] {
+                    for r in [ja.y, ja.z] {
+                        for c in [jb.y, jb.z] {
+                            if mat[(r, c)] != 0.0 || mat[(c, r)] != 0.0 {
+                                return Err(MrsfdError::invalid(
+                                    &format!("matrices.{name}[{r}][{c}]"),
+                                    mat[(r, c)],
+                                    "0: two massless journals may not be coupled through \
+                                     their velocities",
+                                ));
+                            }
+                        }
+                    }
+                }
+            }
         }
         if let Some(g) = &self.gravity {
             if g.len() != n {
@@ -232,4 +304,12 @@ pub(crate) fn feedback_refused(field: &str) -> MrsfdError {
         "a schedule fixed in advance (constant, ramp, table, pchip, speed table): feedback \
          laws are not yet supported on the general rotor",
     )
+}
+
+fn has(mass: bool) -> &'static str {
+    if mass {
+        "has"
+    } else {
+        "has no"
+    }
 }

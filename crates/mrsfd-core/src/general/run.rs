@@ -29,8 +29,30 @@ type JacobianAt = (f64, Vec<f64>, DMatrix<f64>);
 pub enum GeneralInitial {
     /// At rest in the static position (§16.4) at the start time.
     Rest,
-    /// A given state (p, ṗ), of length 2n, at the start time.
+    /// A given state (p, v_m) at the start time: the n positions, then the velocities of the
+    /// coordinates that carry mass (all of them unless some journals are massless).
     State(DVector<f64>),
+    /// On the settled orbit at the start: the speed and every current held at their values
+    /// then, run period after period from rest until the orbit repeats (§16.7).
+    Settled,
+}
+
+/// When a `Settled` start has settled: the state's change over one period, scaled by the
+/// smallest clearance (displacements) and clearance × ω (velocities), extrapolated to the
+/// fixed point with the observed contraction per period, below `tolerance`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settling {
+    pub tolerance: f64,
+    pub max_periods: usize,
+}
+
+impl Default for Settling {
+    fn default() -> Self {
+        Settling {
+            tolerance: 1e-7,
+            max_periods: 3000,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -46,6 +68,10 @@ pub struct RunUpOptions {
     /// velocities).
     pub control: StepControl,
     pub quadrature: FilmQuadrature,
+    pub settling: Settling,
+    /// The first step of the first segment, s (None: 10 μs); a run continued from another's
+    /// end starts with that run's `last_step_s`.
+    pub first_step_s: Option<f64>,
     pub record: bool,
     pub cancel: Cancel,
 }
@@ -60,6 +86,8 @@ impl Default for RunUpOptions {
             output: 0,
             control: StepControl::default(),
             quadrature: FilmQuadrature::default(),
+            settling: Settling::default(),
+            first_step_s: None,
             record: false,
             cancel: Cancel::default(),
         }
@@ -73,6 +101,9 @@ pub struct GeneralHistory {
     pub speed: Vec<f64>,
     /// outputs[k][i] = (y, z) of output k at t[i].
     pub outputs: Vec<Vec<[f64; 2]>>,
+    /// positions[i] = p at t[i], every structural coordinate (a reduced model's physical
+    /// displacements anywhere are its transform times these).
+    pub positions: Vec<Vec<f64>>,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -100,6 +131,8 @@ pub struct GeneralRun {
     pub min_film_thickness: Vec<Extremum>,
     pub history: Option<GeneralHistory>,
     pub stats: RunStats,
+    /// The integrator's step size at the end, s.
+    pub last_step_s: f64,
 }
 
 struct Peak(Extremum);
@@ -134,6 +167,14 @@ struct Segment<'a> {
 }
 
 impl Segment<'_> {
+    /// (p, ṗ) at time t from the state x (the massless journals' velocities solved for).
+    fn expand(&self, x: &[f64], t: f64) -> Result<Vec<f64>> {
+        let current = |d: usize| self.currents[d].at(t);
+        self.eq
+            .expand(x, self.speed.at(t), current, self.counters)
+            .map_err(|e| with_time(e, t))
+    }
+
     fn rhs(&self, x: &[f64], t: f64, out: &mut [f64], failure: &RefCell<Option<MrsfdError>>) {
         if !x.iter().all(|v| v.is_finite()) {
             out.fill(f64::NAN);
@@ -166,7 +207,7 @@ impl Segment<'_> {
             let current = |d: usize| self.currents[d].at(t);
             match self
                 .eq
-                .jacobian(x, self.speed.at(t).speed, current, self.counters)
+                .jacobian(x, self.speed.at(t), current, self.counters)
             {
                 Ok(j) => {
                     self.jacobians.set(self.jacobians.get() + 1);
@@ -235,8 +276,10 @@ pub fn run_up(
             &format!("greater than the start time {start} s"),
         ));
     }
-    let eq = Equations::new(rotor, options.quadrature)?;
+    let eq = Equations::new(rotor, options.quadrature)?
+        .with_journal_tolerance(options.control.rtol, options.control.atol_m);
     let n = eq.dof_count();
+    let ns = eq.state_len();
     if options.output >= eq.output_count() {
         return Err(MrsfdError::invalid(
             "options.output",
@@ -248,18 +291,18 @@ pub fn run_up(
         ));
     }
     let x0: Vec<f64> = match &options.initial {
-        GeneralInitial::Rest => eq
-            .static_position()
-            .iter()
-            .copied()
-            .chain(std::iter::repeat_n(0.0, n))
-            .collect(),
+        GeneralInitial::Rest => eq.at_rest(eq.static_position()),
+        GeneralInitial::Settled => settled_state(rotor, &eq, speed, current, options)?,
         GeneralInitial::State(x) => {
-            if x.len() != 2 * n {
+            if x.len() != ns {
                 return Err(MrsfdError::invalid(
                     "options.initial_state",
                     format!("length {}", x.len()),
-                    &format!("a state (p, ṗ) of length 2n = {}", 2 * n),
+                    &format!(
+                        "a state (p, v_m) of length {ns}: the {n} positions and the velocities \
+                         of the {} coordinates that carry mass",
+                        ns - n
+                    ),
                 ));
             }
             for (i, v) in x.iter().enumerate() {
@@ -326,11 +369,24 @@ pub fn run_up(
                 let s = eq.output(k, x);
                 o.push([s[0], s[1]]);
             }
+            h.positions.push(x[..n].to_vec());
         }
     };
-    let out_radius = |k: usize, x: &[f64]| radius_and_rate(eq.output(k, x));
+    // Readers of the expanded state (p, ṗ) (`Segment::expand`).
+    let out_radius = |k: usize, full: &[f64]| radius_and_rate(eq.output(k, full));
+    let segment_at = |mid: f64| Segment {
+        eq: &eq,
+        speed: speed_pieces[piece_index(&speed_pieces, |p| p.start, mid)],
+        currents: current_pieces
+            .iter()
+            .map(|c| c[piece_index(c, |p| p.start, mid)])
+            .collect(),
+        counters: &counters,
+        jacobians: &jacobians,
+    };
+    let x0_full = segment_at(0.5 * (times[0] + times[1])).expand(&x0, start)?;
     for (d, term) in eq.dampers.iter().enumerate() {
-        let (r, _) = radius_and_rate(eq.journal(d, &x0));
+        let (r, _) = radius_and_rate(eq.journal(d, &x0_full));
         if r >= term.clearance {
             return Err(MrsfdError::Contact {
                 time_s: start,
@@ -343,34 +399,26 @@ pub fn run_up(
         journal_peaks[d].offer(r, start);
     }
     for (k, p) in run_peaks.iter_mut().enumerate() {
-        p.offer(out_radius(k, &x0).0, start);
+        p.offer(out_radius(k, &x0_full).0, start);
     }
-    record(&mut history, start, &x0);
+    record(&mut history, start, &x0_full);
 
     let mut x = x0.clone();
-    let mut h0: f64 = 1e-5;
+    let mut x_full = x0_full;
+    let mut h0: f64 = options.first_step_s.unwrap_or(1e-5);
     for k in 0..times.len() - 1 {
         let (a, b) = (times[k], times[k + 1]);
         let mid = 0.5 * (a + b);
-        let seg = Segment {
-            eq: &eq,
-            speed: speed_pieces[piece_index(&speed_pieces, |p| p.start, mid)],
-            currents: current_pieces
-                .iter()
-                .map(|c| c[piece_index(c, |p| p.start, mid)])
-                .collect(),
-            counters: &counters,
-            jacobians: &jacobians,
-        };
+        let seg = segment_at(mid);
         let in_window = mid >= window.0 && mid <= window.1;
         if in_window {
             for (k, p) in window_peaks.iter_mut().enumerate() {
-                p.offer(out_radius(k, &x).0, a);
+                p.offer(out_radius(k, &x_full).0, a);
             }
         }
         options.cancel.check(a)?;
         let omega_ref = seg.speed.at(a).speed.abs().max(1.0);
-        let atol: Vec<f64> = (0..2 * n)
+        let atol: Vec<f64> = (0..ns)
             .map(|i| {
                 if i < n {
                     options.control.atol_m
@@ -392,13 +440,13 @@ pub fn run_up(
             .rtol(options.control.rtol)
             .atol(atol)
             .rhs_implicit(rhs, jvp)
-            .init(move |_p, _t, y| y.copy_from_slice(&xa), 2 * n)
+            .init(move |_p, _t, y| y.copy_from_slice(&xa), ns)
             .build()
             .map_err(|e| solver_error(a, e))?;
         problem.ode_options.max_number_timesteps = usize::MAX;
         let mut solver = problem.bdf::<Lu>().map_err(|e| solver_error(a, e))?;
         solver.set_stop_time(b).map_err(|e| solver_error(a, e))?;
-        let (mut t_prev, mut x_prev) = (a, x.clone());
+        let (mut t_prev, mut x_prev) = (a, x_full.clone());
         let mut taken = 0u64;
         loop {
             let reason = match solver.step() {
@@ -432,14 +480,17 @@ pub fn run_up(
                 }
             };
             let t = solver.state().t;
-            let xb = read(solver.state().y, 2 * n);
-            if !xb.iter().all(|v| v.is_finite()) {
+            let xb_raw = read(solver.state().y, ns);
+            if !xb_raw.iter().all(|v| v.is_finite()) {
                 return Err(solver_error(t, "the state became non-finite"));
             }
+            let xb = seg.expand(&xb_raw, t)?;
             let state_at = |tq: f64| -> Vec<f64> {
                 solver
                     .interpolate(tq)
-                    .map_or(vec![f64::NAN; 2 * n], |v| read(&v, 2 * n))
+                    .ok()
+                    .and_then(|v| seg.expand(&read(&v, ns), tq).ok())
+                    .unwrap_or_else(|| vec![f64::NAN; 2 * n])
             };
             // The output: its end value, and an interior maximum where its rate falls through 0.
             for k in 0..outputs {
@@ -512,7 +563,8 @@ pub fn run_up(
             nonlinear_failures: s.number_of_nonlinear_solver_fails as u64,
         });
         h0 = solver.state().h.abs();
-        x = read(solver.state().y, 2 * n);
+        x = read(solver.state().y, ns);
+        x_full = x_prev;
     }
     stats.rhs_evaluations = counters.rhs.get();
     stats.film_force_evaluations = counters.film.get();
@@ -537,5 +589,106 @@ pub fn run_up(
             .collect(),
         history,
         stats,
+        last_step_s: h0,
+    })
+}
+
+/// The state on the settled orbit at the start (§16.7): the rotor at the start's speed ω₀
+/// and currents, from rest, one period P = 2π/ω₀ after another until the state repeats. The
+/// change over a period falls by a ratio ρ per period; the distance left to the fixed point is
+/// about |Δ| ρ / (1 − ρ), and that is what must fall below the tolerance.
+fn settled_state(
+    rotor: &GeneralRotor,
+    eq: &Equations,
+    speed: &SpeedSchedule,
+    current: &CurrentSchedule,
+    options: &RunUpOptions,
+) -> Result<Vec<f64>> {
+    let start = options.start_time_s;
+    let pieces = speed.pieces();
+    let rotation = speed_at(&pieces, start);
+    let omega = rotation.speed;
+    if rotation.acceleration != 0.0 || omega.abs() < 1e-3 {
+        return Err(MrsfdError::invalid(
+            "options.initial",
+            "settled",
+            &format!(
+                "a start at a constant, nonzero speed (at {start} s the speed is {omega} rad/s \
+                 and the acceleration {} rad/s²): start earlier, or from rest",
+                rotation.acceleration
+            ),
+        ));
+    }
+    let period = 2.0 * std::f64::consts::PI / omega.abs();
+    // The same rotor with its currents and speed held; the unbalances turned so that the
+    // constant speed's angle ω₀ t is the run's angle at the start.
+    let mut held = rotor.clone();
+    let turn = rotation.angle - omega * start;
+    for u in &mut held.unbalances {
+        u.phase_rad += turn;
+    }
+    for d in &mut held.dampers {
+        let pieces = d
+            .current
+            .as_ref()
+            .unwrap_or(current)
+            .compile(&pieces, d.fluid.coil_time_constant_s);
+        d.current = Some(CurrentSchedule::Constant {
+            current_a: pieces[piece_index(&pieces, |p| p.start, start)].at(start),
+        });
+    }
+    let constant = SpeedSchedule::Constant { speed_rad_s: omega };
+    let n = eq.dof_count();
+    let clearance = rotor
+        .dampers
+        .iter()
+        .map(|d| d.damper.clearance_m)
+        .fold(f64::INFINITY, f64::min);
+    let scale = |i: usize| {
+        if i < n {
+            clearance
+        } else {
+            clearance * omega.abs()
+        }
+    };
+    let mut x = DVector::from_vec(eq.at_rest(eq.static_position()));
+    let mut previous_change = f64::NAN;
+    let mut change = f64::NAN;
+    let mut step = None;
+    for _ in 0..options.settling.max_periods {
+        let flow = run_up(
+            &held,
+            &constant,
+            current,
+            &RunUpOptions {
+                initial: GeneralInitial::State(x.clone()),
+                t_end_s: start + period,
+                window_s: None,
+                record: false,
+                first_step_s: step,
+                ..options.clone()
+            },
+        )?;
+        step = Some(flow.last_step_s);
+        change = (0..x.len())
+            .map(|i| ((flow.final_state[i] - x[i]) / scale(i)).abs())
+            .fold(0.0, f64::max);
+        x = flow.final_state;
+        let ratio = (change / previous_change).min(0.999);
+        previous_change = change;
+        if ratio.is_finite() && change * ratio / (1.0 - ratio) <= options.settling.tolerance {
+            return Ok(x.iter().copied().collect());
+        }
+        if change == 0.0 {
+            return Ok(x.iter().copied().collect());
+        }
+    }
+    Err(MrsfdError::PeriodicOrbit {
+        speed_rad_s: omega,
+        reason: format!(
+            "not settled after {} periods (change over the last, scaled: {change:.3e}; \
+             tolerance {:.1e})",
+            options.settling.max_periods, options.settling.tolerance
+        ),
     })
 }
