@@ -664,3 +664,154 @@ fn jeffcott_rotor_through_the_general_model() {
         }
     }
 }
+
+/// The overhung rotor of `overhung_general` as an FE rotor on damper stations (§17): its
+/// bearings at nodes 0 and 14 become the dampers' cage springs.
+fn overhung_on_dampers(modes: Option<usize>) -> RotorOnDampers {
+    let mut structure = overhung_structure();
+    for node in [0usize, 14] {
+        for i in [DOF_PER_NODE * node, DOF_PER_NODE * node + 1] {
+            structure.stiffness[(i, i)] -= 2e6;
+        }
+    }
+    let model = Model::article();
+    let station = |node: usize| DamperStation {
+        node,
+        cage_spring_stiffness_n_per_m: 2e6,
+        damper: model.damper.clone(),
+        fluid: model.fluid.clone(),
+        current: None,
+    };
+    RotorOnDampers {
+        structure,
+        dampers: vec![station(0), station(14)],
+        unbalances: vec![
+            Unbalance {
+                node: 7,
+                magnitude_kg_m: 1e-3,
+                phase_rad: 0.0,
+            },
+            Unbalance {
+                node: 20,
+                magnitude_kg_m: 5e-4,
+                phase_rad: 1.0,
+            },
+        ],
+        outputs: vec![7, 20],
+        gravity_m_per_s2: 9.81,
+        modes,
+    }
+}
+
+/// RotorOnDampers makes the same general rotor as the hand-built reduction (same R), keeps
+/// every mode when asked to (then R is the full model's), reads any node back through T, and
+/// names bad stations.
+#[test]
+fn rotor_on_damper_stations() {
+    let speed = SpeedSchedule::CosineRamp {
+        from_rad_s: 150.0,
+        to_rad_s: 350.0,
+        start_s: 10.2,
+        duration_s: 1.0,
+    };
+    let current = CurrentSchedule::Constant { current_a: 0.0 };
+    // Tight tolerances: at the default ones two equal models assembled in a different order
+    // differ by ~1e-6 relative from their step sequences alone.
+    let options = RunUpOptions {
+        start_time_s: 10.0,
+        t_end_s: 10.6,
+        window_s: Some((10.0, 10.6)),
+        record: true,
+        control: StepControl {
+            rtol: 1e-10,
+            atol_m: 1e-13,
+            ..StepControl::default()
+        },
+        ..RunUpOptions::default()
+    };
+    let by_hand = run_up(&overhung_general(Some(10)), &speed, &current, &options).unwrap();
+    let assembled = overhung_on_dampers(Some(10)).assemble().unwrap();
+    let stations = run_up(&assembled.rotor, &speed, &current, &options).unwrap();
+    for k in 0..2 {
+        let (a, b) = (
+            by_hand.outputs_max_radial_window[k].value,
+            stations.outputs_max_radial_window[k].value,
+        );
+        println!(
+            "output {k}: by hand {:.6} μm, stations {:.6} μm",
+            a * 1e6,
+            b * 1e6
+        );
+        assert!((a - b).abs() < 1e-6 * a, "output {k}: {a} against {b}");
+    }
+    // Node 20 is kept: its row pair of T p is its own station; node 10 is not kept.
+    let h = stations.history.as_ref().unwrap();
+    let t = &assembled.transform;
+    let last = h.positions.last().unwrap();
+    let p = DVector::from_column_slice(last);
+    let q = t * &p;
+    let out = h.outputs[1].last().unwrap();
+    assert!((q[DOF_PER_NODE * 20] - out[0]).abs() < 1e-15);
+    assert!((q[DOF_PER_NODE * 20 + 1] - out[1]).abs() < 1e-15);
+    assert!(q[DOF_PER_NODE * 10 + 1].is_finite() && q[DOF_PER_NODE * 10 + 1] != 0.0);
+
+    // All interior modes: the full model's R.
+    let full = overhung_on_dampers(None).assemble().unwrap();
+    let interior = full.rotor.dof_count() - 8;
+    let all = overhung_on_dampers(Some(interior)).assemble().unwrap();
+    let fine = RunUpOptions {
+        record: false,
+        ..options.clone()
+    };
+    let r_full = run_up(&full.rotor, &speed, &current, &fine).unwrap();
+    let r_all = run_up(&all.rotor, &speed, &current, &fine).unwrap();
+    for k in 0..2 {
+        let (a, b) = (
+            r_full.outputs_max_radial_window[k].value,
+            r_all.outputs_max_radial_window[k].value,
+        );
+        println!(
+            "output {k}: full {:.6} μm, all {interior} modes {:.6} μm",
+            a * 1e6,
+            b * 1e6
+        );
+        assert!((a - b).abs() < 1e-6 * a, "output {k}: {a} against {b}");
+    }
+
+    type Edit = Box<dyn Fn(&mut RotorOnDampers)>;
+    let cases: Vec<(&str, Edit)> = vec![
+        ("dampers[1].node", Box::new(|r| r.dampers[1].node = 21)),
+        ("dampers[1].node", Box::new(|r| r.dampers[1].node = 0)),
+        (
+            "dampers[0].cage_spring_stiffness_n_per_m",
+            Box::new(|r| r.dampers[0].cage_spring_stiffness_n_per_m = -1.0),
+        ),
+        (
+            "unbalances[1].node",
+            Box::new(|r| r.unbalances[1].node = 99),
+        ),
+        ("outputs[0]", Box::new(|r| r.outputs[0] = 21)),
+        ("outputs", Box::new(|r| r.outputs.clear())),
+        ("dampers", Box::new(|r| r.dampers.clear())),
+        ("modes", Box::new(|r| r.modes = Some(1000))),
+        // One damper and no bearing: the shaft tilts freely about the one journal held.
+        ("matrices.stiffness", Box::new(|r| r.dampers.truncate(1))),
+        (
+            "gravity_m_per_s2",
+            Box::new(|r| r.gravity_m_per_s2 = f64::NAN),
+        ),
+        (
+            "dampers[0].damper.clearance_m",
+            Box::new(|r| r.dampers[0].damper.clearance_m = 0.0),
+        ),
+    ];
+    for (field, edit) in &cases {
+        let mut rotor = overhung_on_dampers(Some(4));
+        edit(&mut rotor);
+        let named = match rotor.assemble() {
+            Err(MrsfdError::InvalidInput { field, .. }) => field,
+            other => panic!("{field}: expected an input error, got {other:?}"),
+        };
+        assert_eq!(&named, field);
+    }
+}

@@ -549,14 +549,21 @@ fn static_state(
     if !others.is_empty() {
         let k_oo = DMatrix::from_fn(others.len(), others.len(), |i, j| k[(others[i], others[j])]);
         let f_o = DVector::from_fn(others.len(), |i, _| gravity[others[i]]);
-        let p_o = k_oo.lu().solve(&f_o).ok_or_else(|| {
-            MrsfdError::invalid(
-                "matrices.stiffness",
-                "singular with the journals held",
-                "a structure held against every rigid-body motion when its damper journals \
+        // Singular to rounding counts as singular: a reduced model keeps a rigid-body motion
+        // of the structure only as a near-zero singular value, not an exact one.
+        let sv = k_oo.singular_values();
+        let held = sv.min() > 1e-10 * sv.max();
+        let p_o = held
+            .then(|| k_oo.lu().solve(&f_o))
+            .flatten()
+            .ok_or_else(|| {
+                MrsfdError::invalid(
+                    "matrices.stiffness",
+                    "singular with the journals held",
+                    "a structure held against every rigid-body motion when its damper journals \
                  are fixed (K regular on the other coordinates)",
-            )
-        })?;
+                )
+            })?;
         for (i, &o) in others.iter().enumerate() {
             position[o] = p_o[i];
         }

@@ -231,7 +231,8 @@ impl RotorOnDampers {
                 .collect(),
             outputs: self.outputs.iter().map(|&node| at(node)).collect(),
         };
-        rotor.validate()?;
+        // Its equations once: a structure not held with the journals fixed is named now.
+        super::Equations::new(&rotor, crate::film::FilmQuadrature::default())?;
         Ok(AssembledRotor {
             rotor,
             transform,
