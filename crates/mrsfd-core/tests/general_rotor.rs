@@ -815,3 +815,55 @@ fn rotor_on_damper_stations() {
         assert_eq!(&named, field);
     }
 }
+
+/// A batch gives each case the R of its own run, settled starts shared or not, and a bad
+/// case its own error.
+#[test]
+fn a_batch_is_its_runs() {
+    let rotor = jeffcott_general(0.0, FilmModel::Biviscous);
+    let drop = |t: f64, dt: f64| CurrentSchedule::LinearRamp {
+        from_a: 1.0,
+        to_a: 0.0,
+        start_s: t,
+        duration_s: dt,
+    };
+    let options = RunUpOptions {
+        initial: GeneralInitial::Settled,
+        start_time_s: 10.2,
+        t_end_s: 11.2,
+        ..RunUpOptions::default()
+    };
+    let cases = vec![
+        GeneralCase {
+            current: drop(10.5, 0.6),
+            phase_shift_rad: 0.0,
+        },
+        GeneralCase {
+            current: drop(10.7, 0.2),
+            phase_shift_rad: 0.0,
+        },
+        GeneralCase {
+            current: drop(10.5, 0.6),
+            phase_shift_rad: 1.0,
+        },
+        GeneralCase {
+            current: CurrentSchedule::Constant { current_a: -1.0 },
+            phase_shift_rad: 0.0,
+        },
+    ];
+    let batch = run_up_batch(&rotor, &article_speed(), &cases, &options);
+    for (case, result) in cases.iter().zip(&batch).take(3) {
+        let mut shifted = rotor.clone();
+        shifted.unbalances[0].phase_rad += case.phase_shift_rad;
+        let alone = run_up(&shifted, &article_speed(), &case.current, &options).unwrap();
+        let r = result.as_ref().unwrap().max_radial_window.value;
+        assert!(
+            (r - alone.max_radial_window.value).abs() < 1e-12,
+            "{r} against {alone:?}"
+        );
+    }
+    match &batch[3] {
+        Err(MrsfdError::InvalidInput { field, .. }) => assert!(field.ends_with("current_a")),
+        other => panic!("expected an input error, got {other:?}"),
+    }
+}

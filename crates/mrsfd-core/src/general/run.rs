@@ -292,7 +292,7 @@ pub fn run_up(
     }
     let x0: Vec<f64> = match &options.initial {
         GeneralInitial::Rest => eq.at_rest(eq.static_position()),
-        GeneralInitial::Settled => settled_state(rotor, &eq, speed, current, options)?,
+        GeneralInitial::Settled => settled_state(rotor, speed, current, options)?,
         GeneralInitial::State(x) => {
             if x.len() != ns {
                 return Err(MrsfdError::invalid(
@@ -597,13 +597,13 @@ pub fn run_up(
 /// and currents, from rest, one period P = 2π/ω₀ after another until the state repeats. The
 /// change over a period falls by a ratio ρ per period; the distance left to the fixed point is
 /// about |Δ| ρ / (1 − ρ), and that is what must fall below the tolerance.
-fn settled_state(
+pub(crate) fn settled_state(
     rotor: &GeneralRotor,
-    eq: &Equations,
     speed: &SpeedSchedule,
     current: &CurrentSchedule,
     options: &RunUpOptions,
 ) -> Result<Vec<f64>> {
+    let eq = Equations::new(rotor, options.quadrature)?;
     let start = options.start_time_s;
     let pieces = speed.pieces();
     let rotation = speed_at(&pieces, start);
