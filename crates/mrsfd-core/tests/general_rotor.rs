@@ -4,6 +4,7 @@
 //! The tables print with `-- --nocapture`.
 
 use mrsfd_core::general::*;
+use mrsfd_core::response::{frequency_response, Direction, ResponseOptions};
 use mrsfd_core::rotor::{
     craig_bampton, unbalance_response, Bearing, Disc, Material, Matrices, RotorLayout,
     ShaftElement, ShaftModel, Unbalance, DOF_PER_NODE,
@@ -865,5 +866,30 @@ fn a_batch_is_its_runs() {
     match &batch[3] {
         Err(MrsfdError::InvalidInput { field, .. }) => assert!(field.ends_with("current_a")),
         other => panic!("expected an input error, got {other:?}"),
+    }
+}
+
+/// The general rotor's frequency response (§18) of the Jeffcott rotor equals the core's
+/// (shooting with continuation, rotor.md) where the orbit is unique (1 A).
+#[test]
+fn steady_response_is_the_cores_frequency_response() {
+    let rotor = jeffcott_general(0.0, FilmModel::Biviscous);
+    let speeds = [160.0, 200.0, 240.0];
+    let current = CurrentSchedule::Constant { current_a: 1.0 };
+    let general = steady_response(&rotor, &speeds, &current, &RunUpOptions::default());
+    let mut response_options = ResponseOptions::default();
+    response_options.unbalance_phase_rad = 240f64.to_radians();
+    let core = frequency_response(&Model::article(), &[1.0], &speeds, &response_options).unwrap();
+    let up = core.iter().find(|b| b.direction == Direction::Up).unwrap();
+    println!("speed (rad/s)  general (μm)  core (μm)");
+    for (g, c) in general.iter().zip(&up.points) {
+        let g = g.as_ref().unwrap();
+        let (a, b) = (g.max_radial_m[0], c.max_radial_displacement_m);
+        println!("{:13.1}  {:12.5}  {:9.5}", g.speed_rad_s, a * 1e6, b * 1e6);
+        assert!(
+            (a - b).abs() < 1e-5 * b,
+            "{} rad/s: {a} against {b}",
+            g.speed_rad_s
+        );
     }
 }

@@ -11,17 +11,20 @@
 //! - `equations.rs`: the first-order equations, their analytic Jacobian, the static state.
 //! - `run.rs`: the run-up (segments between breakpoints, BDF, R on the dense output).
 //! - `batch.rs`: many run-ups (schedules, phases) in parallel.
+//! - `response.rs`: the nonlinear frequency response (settled orbits at constant speeds).
 //! - `stations.rs`: an FE rotor with dampers at nodes made into a general rotor (reduced or not).
 
 pub mod batch;
 pub mod equations;
 pub mod model;
+pub mod response;
 pub mod run;
 pub mod stations;
 
 pub use batch::{run_up_batch, GeneralCase};
 pub use equations::Equations;
 pub use model::{GeneralDamper, GeneralRotor, RotorUnbalance, Station};
+pub use response::{steady_response, SteadyOrbit};
 pub use run::{
     run_up, GeneralHistory, GeneralInitial, GeneralRun, RunStats, RunUpOptions, Settling,
 };
