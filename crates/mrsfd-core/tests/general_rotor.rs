@@ -877,8 +877,10 @@ fn steady_response_is_the_cores_frequency_response() {
     let speeds = [160.0, 200.0, 240.0];
     let current = CurrentSchedule::Constant { current_a: 1.0 };
     let general = steady_response(&rotor, &speeds, &current, &RunUpOptions::default());
-    let mut response_options = ResponseOptions::default();
-    response_options.unbalance_phase_rad = 240f64.to_radians();
+    let response_options = ResponseOptions {
+        unbalance_phase_rad: 240f64.to_radians(),
+        ..ResponseOptions::default()
+    };
     let core = frequency_response(&Model::article(), &[1.0], &speeds, &response_options).unwrap();
     let up = core.iter().find(|b| b.direction == Direction::Up).unwrap();
     println!("speed (rad/s)  general (μm)  core (μm)");
