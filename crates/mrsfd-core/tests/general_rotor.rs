@@ -895,3 +895,47 @@ fn steady_response_is_the_cores_frequency_response() {
         );
     }
 }
+
+/// A structure with no damping of its own, its dampers near locked at 1 A: the transient
+/// hardly decays, so periods alone do not settle; Newton on the period map does (§16.7).
+/// The settled state repeats over a period integrated as tightly as Newton's flows (at the
+/// default tolerances BDF's numerical damping of the undamped interior modes alone moves the
+/// state by ~1e-5 of the scale over a period).
+#[test]
+fn a_lightly_damped_rotor_settles_by_newton() {
+    let mut on_dampers = overhung_on_dampers(Some(6));
+    on_dampers.structure.damping.fill(0.0);
+    let rotor = on_dampers.assemble().unwrap().rotor;
+    let speed = SpeedSchedule::Constant { speed_rad_s: 150.0 };
+    let current = CurrentSchedule::Constant { current_a: 1.0 };
+    let t = Instant::now();
+    let settled = run_up(
+        &rotor,
+        &speed,
+        &current,
+        &RunUpOptions {
+            initial: GeneralInitial::Settled,
+            start_time_s: 10.0,
+            t_end_s: 10.0 + 2.0 * std::f64::consts::PI / 150.0,
+            control: StepControl {
+                rtol: 1e-10,
+                atol_m: 1e-13,
+                ..StepControl::default()
+            },
+            ..RunUpOptions::default()
+        },
+    )
+    .unwrap();
+    let (x0, x1) = (&settled.initial_state, &settled.final_state);
+    let n = rotor.dof_count();
+    let c = Model::article().damper.clearance_m;
+    let change = (0..x0.len())
+        .map(|i| ((x1[i] - x0[i]) / if i < n { c } else { c * 150.0 }).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "settled in {:.0} ms; change over the next period {change:.2e} (scaled); R {:.3} μm",
+        t.elapsed().as_secs_f64() * 1e3,
+        settled.max_radial_run.value * 1e6
+    );
+    assert!(change < 1e-6, "{change}");
+}

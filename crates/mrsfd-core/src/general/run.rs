@@ -17,6 +17,7 @@ use crate::schedule::{
 use crate::simulate::{merge_close_times, Extremum};
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 use std::cell::{Cell, RefCell};
 
 type Mat = NalgebraMat<f64>;
@@ -37,20 +38,23 @@ pub enum GeneralInitial {
     Settled,
 }
 
-/// When a `Settled` start has settled: the state's change over one period, scaled by the
-/// smallest clearance (displacements) and clearance × ω (velocities), extrapolated to the
-/// fixed point with the observed contraction per period, below `tolerance`.
+/// How a `Settled` start settles (§16.7): up to `warm_up_periods` periods of the flow, done
+/// when the state's change over one period (scaled by the smallest clearance for positions
+/// and clearance × ω for velocities), extrapolated to the fixed point with the observed
+/// contraction, is below `tolerance`; else Newton on the period map, done when its step is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settling {
     pub tolerance: f64,
-    pub max_periods: usize,
+    pub warm_up_periods: usize,
+    pub max_iterations: usize,
 }
 
 impl Default for Settling {
     fn default() -> Self {
         Settling {
             tolerance: 1e-7,
-            max_periods: 3000,
+            warm_up_periods: 40,
+            max_iterations: 12,
         }
     }
 }
@@ -651,12 +655,11 @@ pub(crate) fn settled_state(
             clearance * omega.abs()
         }
     };
-    let mut x = DVector::from_vec(eq.at_rest(eq.static_position()));
-    let mut previous_change = f64::NAN;
-    let mut change = f64::NAN;
-    let mut step = None;
-    for _ in 0..options.settling.max_periods {
-        let flow = run_up(
+    let flow = |x: &DVector<f64>,
+                first_step_s: Option<f64>,
+                control: StepControl|
+     -> Result<(DVector<f64>, f64)> {
+        let run = run_up(
             &held,
             &constant,
             current,
@@ -665,30 +668,115 @@ pub(crate) fn settled_state(
                 t_end_s: start + period,
                 window_s: None,
                 record: false,
-                first_step_s: step,
+                first_step_s,
+                control,
                 ..options.clone()
             },
         )?;
-        step = Some(flow.last_step_s);
-        change = (0..x.len())
-            .map(|i| ((flow.final_state[i] - x[i]) / scale(i)).abs())
-            .fold(0.0, f64::max);
-        x = flow.final_state;
+        Ok((run.final_state, run.last_step_s))
+    };
+    let norm = |v: &DVector<f64>| {
+        (0..v.len())
+            .map(|i| (v[i] / scale(i)).abs())
+            .fold(0.0, f64::max)
+    };
+    let settling = options.settling;
+    // Periods of the flow: a well damped orbit settles here; the others come near it.
+    let mut x = DVector::from_vec(eq.at_rest(eq.static_position()));
+    let mut previous_change = f64::NAN;
+    let mut step = None;
+    for _ in 0..settling.warm_up_periods {
+        let (fx, h) = flow(&x, step, options.control)?;
+        step = Some(h);
+        let change = norm(&(&fx - &x));
+        x = fx;
         let ratio = (change / previous_change).min(0.999);
         previous_change = change;
-        if ratio.is_finite() && change * ratio / (1.0 - ratio) <= options.settling.tolerance {
+        if change == 0.0
+            || (ratio.is_finite() && change * ratio / (1.0 - ratio) <= settling.tolerance)
+        {
             return Ok(x.iter().copied().collect());
         }
-        if change == 0.0 {
+    }
+    // Newton on φ(x) − x (a lightly damped structure would take thousands of periods), with
+    // the monodromy matrix Φ by forward differences, its columns in parallel. Steps of 10⁻⁴ of
+    // the scale: above the integration's noise, below the film's nonlinearity (the
+    // clearance). The flows 100× tighter than the run's: at the run's tolerances the map's
+    // noise stalled Newton at a residual of 10⁻⁵ on an undamped structure (measured; 2
+    // iterations to 4·10⁻⁸ with the tighter flows), as the Jeffcott core's shooting found.
+    let fine = StepControl {
+        rtol: (options.control.rtol / 100.0).max(1e-14),
+        atol_m: options.control.atol_m / 100.0,
+        ..options.control
+    };
+    let ns = x.len();
+    let (mut fx, h) = flow(&x, step, fine)?;
+    step = Some(h);
+    let mut residual = &fx - &x;
+    for _ in 0..settling.max_iterations {
+        let columns: Vec<Result<DVector<f64>>> = (0..ns)
+            .into_par_iter()
+            .map(|i| {
+                let delta = 1e-4 * scale(i);
+                let mut xp = x.clone();
+                xp[i] += delta;
+                let (fp, _) = flow(&xp, step, fine)?;
+                Ok((fp - &fx) / delta)
+            })
+            .collect();
+        let mut jacobian = DMatrix::zeros(ns, ns);
+        for (i, column) in columns.into_iter().enumerate() {
+            jacobian.set_column(i, &column?);
+            jacobian[(i, i)] -= 1.0;
+        }
+        let dx = jacobian
+            .lu()
+            .solve(&(-&residual))
+            .ok_or_else(|| MrsfdError::PeriodicOrbit {
+                speed_rad_s: omega,
+                reason: "singular shooting Jacobian (a Floquet multiplier at 1)".into(),
+            })?;
+        // Damped: halve the step until the residual falls.
+        let mut lambda = 1.0;
+        loop {
+            let trial = &x + &dx * lambda;
+            let attempt = flow(&trial, step, fine).map(|(f, h)| (trial, f, h));
+            let accepted = match attempt {
+                Ok((trial, f, h)) => {
+                    let r = &f - &trial;
+                    if norm(&r) < norm(&residual) || lambda < 1.0 / 32.0 {
+                        (x, fx, residual, step) = (trial, f, r, Some(h));
+                        true
+                    } else {
+                        false
+                    }
+                }
+                // A trial beyond the ring: a shorter step.
+                Err(MrsfdError::Contact { .. } | MrsfdError::JournalVelocity { .. })
+                    if lambda >= 1.0 / 32.0 =>
+                {
+                    false
+                }
+                Err(e) => return Err(e),
+            };
+            if accepted {
+                break;
+            }
+            lambda *= 0.5;
+        }
+        if norm(&dx) * lambda <= settling.tolerance || norm(&residual) <= settling.tolerance {
             return Ok(x.iter().copied().collect());
         }
     }
     Err(MrsfdError::PeriodicOrbit {
         speed_rad_s: omega,
         reason: format!(
-            "not settled after {} periods (change over the last, scaled: {change:.3e}; \
-             tolerance {:.1e})",
-            options.settling.max_periods, options.settling.tolerance
+            "not settled after {} periods and {} Newton iterations (change over a period, \
+             scaled: {:.3e}; tolerance {:.1e})",
+            settling.warm_up_periods,
+            settling.max_iterations,
+            norm(&residual),
+            settling.tolerance
         ),
     })
 }
