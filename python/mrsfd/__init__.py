@@ -32,6 +32,12 @@ _EXPORTS = {
     "Config": "mrsfd.config",
     "load_config": "mrsfd.config",
     "loads_config": "mrsfd.config",
+    "DamperStation": "mrsfd.general",
+    "RotorModel": "mrsfd.general",
+    "RotorRunOptions": "mrsfd.general",
+    "RotorRunResult": "mrsfd.general",
+    "optimize_rotor": "mrsfd.general",
+    "simulate_rotor": "mrsfd.general",
     "ConfigError": "mrsfd.errors",
     "ContactError": "mrsfd.errors",
     "InternalError": "mrsfd.errors",
@@ -119,6 +125,12 @@ if TYPE_CHECKING:  # the names for type checkers and IDEs (`X as X`: re-exported
     from mrsfd.errors import MrsfdError as MrsfdError
     from mrsfd.errors import MrsfdWarning as MrsfdWarning
     from mrsfd.errors import SolverError as SolverError
+    from mrsfd.general import DamperStation as DamperStation
+    from mrsfd.general import RotorModel as RotorModel
+    from mrsfd.general import RotorRunOptions as RotorRunOptions
+    from mrsfd.general import RotorRunResult as RotorRunResult
+    from mrsfd.general import optimize_rotor as optimize_rotor
+    from mrsfd.general import simulate_rotor as simulate_rotor
     from mrsfd.linear import CriticalSpeeds as CriticalSpeeds
     from mrsfd.linear import critical_speeds as critical_speeds
     from mrsfd.model import Damper as Damper

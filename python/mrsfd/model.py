@@ -23,12 +23,15 @@ import dataclasses
 import enum
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from mrsfd import _core
 from mrsfd.errors import InvalidInputError, _as_float, _as_int, _as_pair, _invalid, _of_type
+
+if TYPE_CHECKING:
+    from mrsfd.general import RotorModel
 
 __all__ = [
     "Damper",
@@ -206,6 +209,15 @@ class Model:
     def article(cls) -> Model:
         """The rotor of the source article (docs/theory/rotor.md §2)."""
         return cls.from_dict(_core.default_model())
+
+    @staticmethod
+    def from_ross(rotor: Any, dampers: Mapping[int, Any], **kwargs: Any) -> RotorModel:
+        """A ROSS ``Rotor`` on squeeze film dampers ``{node: Damper or DamperStation}``: the
+        ROSS bearings at those nodes are replaced by the dampers (a multi-DOF
+        ``mrsfd.general.RotorModel``; see ``RotorModel.from_ross`` for the keywords)."""
+        from mrsfd.general import RotorModel
+
+        return RotorModel.from_ross(rotor, dampers, **kwargs)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """The nested dict the core takes (the TOML sections [rotor], [damper], [fluid])."""

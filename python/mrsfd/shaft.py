@@ -43,6 +43,7 @@ __all__ = [
     "Campbell",
     "CriticalSpeed",
     "Disc",
+    "FreeShaftRotor",
     "Material",
     "ShaftElement",
     "ShaftMatrices",
@@ -303,6 +304,9 @@ class ShaftRotor:
             object.__setattr__(self, name, _items(name, getattr(self, name), kind))
         if self.matrices is not None:
             _of_type("matrices", self.matrices, ShaftMatrices)
+        self._validate()
+
+    def _validate(self) -> None:
         _core.shaft_matrices(self.to_dict())
 
     def __eq__(self, other: object) -> bool:
@@ -444,6 +448,17 @@ class ShaftRotor:
         return UnbalanceResponse(speeds_rad_s=speeds, amplitudes=amplitudes)
 
 
+@dataclass(frozen=True, eq=False)
+class FreeShaftRotor(ShaftRotor):
+    """A ``ShaftRotor`` that its own bearings need not hold: the structure of a rotor whose
+    support is its squeeze film dampers' cage springs (``mrsfd.general.RotorModel`` checks the
+    support with them added), or a free-free shaft. Each item is checked as in a ShaftRotor;
+    the linear verbs of a ShaftRotor still need the support."""
+
+    def _validate(self) -> None:
+        _core.general_structure(self.to_dict())
+
+
 def _ross_matrices(rotor: Any, speed_rad_s: float) -> tuple[np.ndarray, ...]:
     """ROSS's lateral DOFs in our order and sign (§14): per node ROSS has (x, y, z, α, β, θ)
     (ROSS 2; (x, y, α, β) in ROSS 1) with the shaft along its z; its (x, y, α, β) are our
@@ -517,7 +532,7 @@ def loads_shaft_rotor(text: str, *, source: str = "<string>") -> ShaftRotor:
         raise ConfigError(f"{source}: {_toml_names(str(exc))}") from None
 
 
-def _from_document(doc: Mapping[str, Any]) -> ShaftRotor:
+def _from_document(doc: Mapping[str, Any], rotor_kind: type[ShaftRotor] = ShaftRotor) -> ShaftRotor:
     for key in doc:
         if key not in _TOP:
             raise _unknown(key, _TOP)
@@ -543,7 +558,7 @@ def _from_document(doc: Mapping[str, Any]) -> ShaftRotor:
             _check(t, f"{section}[{i}]", keys)
             items[section].append(kind(**t))
     # The core names the items as "elements[2]..."; the file calls them shaft.elements[2].
-    return ShaftRotor(elements=elements, **items)
+    return rotor_kind(elements=elements, **items)
 
 
 def _tables(parent: Mapping[str, Any], key: str, path: str) -> list[dict[str, Any]]:

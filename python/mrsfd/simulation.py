@@ -13,13 +13,16 @@ import enum
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from mrsfd import _core
 from mrsfd.errors import InvalidInputError, MrsfdWarning, _as_float, _as_int, _invalid, _of_type
 from mrsfd.model import Model
 from mrsfd.results import SimulationResult
 from mrsfd.schedules import ConstantCurrent, CosineRamp, CurrentSchedule, SpeedSchedule
+
+if TYPE_CHECKING:
+    from mrsfd.general import RotorModel, RotorRunOptions, RotorRunResult
 
 __all__ = ["Initial", "Method", "SimulationOptions", "check_option", "run", "simulate"]
 
@@ -159,7 +162,7 @@ _OPTIONAL = (
 
 
 def simulate(
-    model: Model | None = None,
+    model: Model | RotorModel | None = None,
     *,
     speed: SpeedSchedule | None = None,
     current: CurrentSchedule | None = None,
@@ -175,8 +178,13 @@ def simulate(
     edge_points: int | None = None,
     record: bool = True,
     max_steps: int | None = None,
-) -> SimulationResult:
+    options: RotorRunOptions | None = None,
+) -> SimulationResult | RotorRunResult:
     """Run the rotor through its speed and current schedules (docs/theory/integration.md).
+
+    A ``mrsfd.general.RotorModel`` (a multi-DOF rotor on dampers) runs through
+    ``mrsfd.general.simulate_rotor`` with its ``options`` (a ``RotorRunOptions``) and returns
+    a ``RotorRunResult``; the keyword options below are the Jeffcott rotor's.
 
     Parameters
     ----------
@@ -203,6 +211,8 @@ def simulate(
         Integrator tolerances and method, film quadrature, step budget; None is the core's default.
     record
         Keep the time histories; False returns only the scalars.
+    options
+        For a ``RotorModel`` only: its run options (``mrsfd.general.RotorRunOptions``).
 
     Returns
     -------
@@ -219,6 +229,20 @@ def simulate(
     SolverError
         The integrator or the periodic-orbit solver failed (time and reason).
     """
+    if model is not None and not isinstance(model, Model):
+        from mrsfd.general import RotorModel, simulate_rotor
+
+        if isinstance(model, RotorModel):
+            given = {k: v for k, v in locals().items() if k in _JEFFCOTT_DEFAULTS}
+            changed = [k for k, v in given.items() if v != _JEFFCOTT_DEFAULTS[k]]
+            if changed:
+                raise InvalidInputError(
+                    f"simulate(RotorModel): give {', '.join(changed)} in "
+                    "options=mrsfd.general.RotorRunOptions(...)"
+                )
+            return simulate_rotor(model, speed=speed, current=current, options=options)
+    if options is not None:
+        raise _invalid("options", options, "None for a mrsfd.Model (use the keywords)")
     model = Model() if model is None else model
     speed = CosineRamp.article_run_up() if speed is None else speed
     current = ConstantCurrent(1.0) if current is None else current
@@ -240,6 +264,23 @@ def simulate(
         max_steps=max_steps,
     )
     return run(model, speed, current, options)
+
+
+#: simulate's Jeffcott keywords and their defaults (a RotorModel takes its own options).
+_JEFFCOTT_DEFAULTS: dict[str, Any] = {
+    "unbalance_phase_deg": 240.0,
+    "t_end_s": 13.0,
+    "initial": Initial.PERIODIC,
+    "start_time_s": None,
+    "window_s": None,
+    "rtol": None,
+    "atol": None,
+    "method": None,
+    "arc_points": None,
+    "edge_points": None,
+    "record": True,
+    "max_steps": None,
+}
 
 
 def run(

@@ -6,6 +6,7 @@
 mod batch;
 mod convert;
 mod errors;
+mod general;
 mod interrupt;
 mod response;
 mod rotor;
@@ -161,6 +162,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(search::evolution_minimize, m)?)?;
     rotor::register(m)?;
+    general::register(m)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -8,7 +8,7 @@ use crate::errors::{boundary, invalid, to_py};
 use mrsfd_core::rotor::response::check_unbalances;
 use mrsfd_core::rotor::{
     campbell, critical_speeds, damped_modes, unbalance_response, undamped_modes, Bearing, Disc,
-    Material, Mode, ShaftElement, ShaftModel, Unbalance, Whirl,
+    Material, Matrices, Mode, ShaftElement, ShaftModel, Unbalance, Whirl, DOF_PER_NODE,
 };
 use nalgebra::{Complex, DMatrix};
 use numpy::ndarray::Array2;
@@ -116,9 +116,39 @@ fn matrix_from(t: &Section<'_>, key: &str) -> PyResult<DMatrix<f64>> {
     Ok(DMatrix::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)]))
 }
 
+/// What a rotor dict describes, read and checked item by item but not yet for its support.
+pub(crate) enum ShaftParts {
+    Layout(mrsfd_core::rotor::RotorLayout),
+    Matrices(Matrices),
+}
+
 /// A validated shaft model and its unbalances from the rotor dict: either `elements` (with
 /// `discs`, `bearings`, an optional default `material`) or `matrices` {m, k, c, g}.
-fn shaft_from(obj: &Bound<'_, PyAny>) -> PyResult<(ShaftModel, Vec<Unbalance>)> {
+pub(crate) fn shaft_from(obj: &Bound<'_, PyAny>) -> PyResult<(ShaftModel, Vec<Unbalance>)> {
+    let (parts, unbalances) = parts_from(obj)?;
+    let model = match parts {
+        ShaftParts::Layout(layout) => ShaftModel::new(layout).map_err(to_py)?,
+        ShaftParts::Matrices(m) => {
+            ShaftModel::from_matrices(m.mass, m.stiffness, m.damping, m.gyroscopic)
+                .map_err(|e| to_py(e.prefixed("matrices")))?
+        }
+    };
+    Ok((model, unbalances))
+}
+
+/// The matrices and unbalances of a rotor dict that need not hold itself (a structure whose
+/// support comes from dampers added to it).
+pub(crate) fn structure_from(obj: &Bound<'_, PyAny>) -> PyResult<(Matrices, Vec<Unbalance>)> {
+    let (parts, unbalances) = parts_from(obj)?;
+    let matrices = match parts {
+        ShaftParts::Layout(layout) => layout.assemble().map_err(to_py)?,
+        ShaftParts::Matrices(m) => m,
+    };
+    Ok((matrices, unbalances))
+}
+
+/// The rotor dict's items, each checked, and its unbalances.
+fn parts_from(obj: &Bound<'_, PyAny>) -> PyResult<(ShaftParts, Vec<Unbalance>)> {
     let mut top = Section::new(obj, "rotor")?;
     top.path.clear(); // the keys are named from the top: "bearings[1].node"
     top_keys(&top)?;
@@ -134,15 +164,15 @@ fn shaft_from(obj: &Bound<'_, PyAny>) -> PyResult<(ShaftModel, Vec<Unbalance>)> 
         }
         let t = Section::new(&m, "matrices")?;
         t.check_keys(&["m", "k", "c", "g"])?;
-        let model = ShaftModel::from_matrices(
+        let matrices = Matrices::checked(
             matrix_from(&t, "m")?,
             matrix_from(&t, "k")?,
             matrix_from(&t, "c")?,
             matrix_from(&t, "g")?,
         )
         .map_err(|e| to_py(e.prefixed("matrices")))?;
-        check_unbalances(&unbalances, model.node_count()).map_err(to_py)?;
-        return Ok((model, unbalances));
+        check_unbalances(&unbalances, matrices.dof_count() / DOF_PER_NODE).map_err(to_py)?;
+        return Ok((ShaftParts::Matrices(matrices), unbalances));
     }
     let default_material = match top.get_opt("material")? {
         Some(m) => material_from(&Section::new(&m, "material")?)?,
@@ -223,7 +253,7 @@ fn shaft_from(obj: &Bound<'_, PyAny>) -> PyResult<(ShaftModel, Vec<Unbalance>)> 
         bearings,
         unbalances: unbalances.clone(),
     };
-    Ok((ShaftModel::new(layout).map_err(to_py)?, unbalances))
+    Ok((ShaftParts::Layout(layout), unbalances))
 }
 
 fn top_keys(top: &Section<'_>) -> PyResult<()> {
@@ -237,7 +267,7 @@ fn top_keys(top: &Section<'_>) -> PyResult<()> {
     ])
 }
 
-fn real_array<'py>(py: Python<'py>, a: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
+pub(crate) fn real_array<'py>(py: Python<'py>, a: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((a.nrows(), a.ncols()), |(i, j)| a[(i, j)]).into_pyarray(py)
 }
 

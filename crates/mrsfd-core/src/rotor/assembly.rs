@@ -136,33 +136,12 @@ impl Matrices {
     pub fn dof_count(&self) -> usize {
         self.mass.nrows()
     }
-}
 
-/// A validated, supported rotor: its matrices and where its unbalances are.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ShaftModel {
-    /// None for imported matrices.
-    layout: Option<RotorLayout>,
-    matrices: Matrices,
-}
-
-impl ShaftModel {
-    /// Validate the layout and assemble it; the rotor must be held against every rigid-body
-    /// motion by its bearings (§8).
-    pub fn new(layout: RotorLayout) -> Result<Self> {
-        let matrices = layout.assemble()?;
-        check_support("bearings", &matrices.stiffness)?;
-        Ok(ShaftModel {
-            layout: Some(layout),
-            matrices,
-        })
-    }
-
-    /// Matrices from elsewhere (a ROSS rotor), in this order of DOFs: node by node
-    /// (y, z, θ_y, θ_z). Checked: square and the same size, a whole number of nodes, finite,
-    /// M and K symmetric and G skew-symmetric within 1e-9 of their largest entry, M positive
-    /// definite, K holding every rigid-body motion (§8).
-    pub fn from_matrices(
+    /// Matrices from elsewhere, node by node (y, z, θ_y, θ_z), not necessarily supported (a
+    /// structure held by dampers added later). Checked: square and the same size, a whole
+    /// number of nodes, finite, M and K symmetric and G skew-symmetric within 1e-9 of their
+    /// largest entry, M positive definite (§8).
+    pub fn checked(
         mass: DMatrix<f64>,
         stiffness: DMatrix<f64>,
         damping: DMatrix<f64>,
@@ -208,15 +187,49 @@ impl ShaftModel {
                 "a symmetric positive definite mass matrix (every DOF carries mass or inertia)",
             ));
         }
-        check_support("k", &stiffness)?;
+        Ok(Matrices {
+            mass,
+            stiffness,
+            damping,
+            gyroscopic,
+        })
+    }
+}
+
+/// A validated, supported rotor: its matrices and where its unbalances are.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShaftModel {
+    /// None for imported matrices.
+    layout: Option<RotorLayout>,
+    matrices: Matrices,
+}
+
+impl ShaftModel {
+    /// Validate the layout and assemble it; the rotor must be held against every rigid-body
+    /// motion by its bearings (§8).
+    pub fn new(layout: RotorLayout) -> Result<Self> {
+        let matrices = layout.assemble()?;
+        check_support("bearings", &matrices.stiffness)?;
+        Ok(ShaftModel {
+            layout: Some(layout),
+            matrices,
+        })
+    }
+
+    /// Matrices from elsewhere (a ROSS rotor), in this order of DOFs: node by node
+    /// (y, z, θ_y, θ_z). Checked as [`Matrices::checked`] does, and K holding every rigid-body
+    /// motion (§8).
+    pub fn from_matrices(
+        mass: DMatrix<f64>,
+        stiffness: DMatrix<f64>,
+        damping: DMatrix<f64>,
+        gyroscopic: DMatrix<f64>,
+    ) -> Result<Self> {
+        let matrices = Matrices::checked(mass, stiffness, damping, gyroscopic)?;
+        check_support("k", &matrices.stiffness)?;
         Ok(ShaftModel {
             layout: None,
-            matrices: Matrices {
-                mass,
-                stiffness,
-                damping,
-                gyroscopic,
-            },
+            matrices,
         })
     }
 
@@ -268,7 +281,7 @@ fn check_symmetry(name: &str, a: &DMatrix<f64>, sign: f64) -> Result<()> {
 
 /// A supported rotor has a positive definite (symmetric part of) K. A Cholesky pivot below
 /// 1e-10 of its diagonal entry is round-off standing in for a zero: a free rigid-body mode.
-fn check_support(field: &str, k: &DMatrix<f64>) -> Result<()> {
+pub fn check_support(field: &str, k: &DMatrix<f64>) -> Result<()> {
     let sym = (k + k.transpose()) * 0.5;
     let held = Cholesky::new(sym.clone()).is_some_and(|ch| well_pivoted(&ch, &sym));
     if held {

@@ -15,7 +15,7 @@ pub mod reduction;
 pub mod response;
 pub mod unbalance;
 
-pub use assembly::{Matrices, RotorLayout, ShaftModel, DOF_PER_NODE};
+pub use assembly::{check_support, Matrices, RotorLayout, ShaftModel, DOF_PER_NODE};
 pub use bearing::Bearing;
 pub use campbell::{campbell, critical_speeds, Campbell, CriticalSpeed};
 pub use disc::Disc;

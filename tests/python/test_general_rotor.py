@@ -1,0 +1,361 @@
+"""A multi-DOF rotor on MR squeeze film dampers through Python (mrsfd.general; issue 12;
+docs/theory/multi-dof.md §15–§17): bad input named, the same rotor described natively and
+through ROSS, TOML round trip, the response at any node through the reduction's transform,
+the reduction with every mode against the full model, failures inside a batch as values,
+Campbell with the dampers free and locked, and the current-drop optimizer.
+
+The test rotor: six 0.15 m, 60 mm steel elements, two 100 kg discs at nodes 2 and 4, the
+article's dampers and cage springs at nodes 0 and 6; free critical speed 178 rad/s, locked
+237 rad/s (the article's Jeffcott rotor: 170 and 228), run up 150 → 250 rad/s in 1 s.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import warnings
+
+import mrsfd
+import mrsfd.shaft as sh
+import numpy as np
+import pytest
+from mrsfd import _core
+from mrsfd.general import (
+    DamperStation,
+    RotorModel,
+    RotorRunOptions,
+    RotorRunResult,
+    loads_rotor_model,
+    optimize_rotor,
+    simulate_rotor,
+)
+from mrsfd.schedules import ConstantCurrent, CosineRamp, LinearCurrentRamp
+
+SPEED = CosineRamp(150.0, 250.0, 0.2, 1.0)
+OPTIONS = RotorRunOptions(t_end_s=1.4)
+
+
+def _shaft(**changes) -> sh.FreeShaftRotor:
+    fields = {
+        "elements": [sh.ShaftElement(0.15, 0.06) for _ in range(6)],
+        "discs": [sh.Disc(2, 100.0, 1.0, 0.6), sh.Disc(4, 100.0, 1.0, 0.6)],
+        "unbalances": [sh.Unbalance(2, 5e-3), sh.Unbalance(4, 5e-3, 30.0)],
+    }
+    return sh.FreeShaftRotor(**{**fields, **changes})
+
+
+@pytest.fixture(scope="module")
+def rotor() -> RotorModel:
+    return RotorModel(_shaft(), [DamperStation(0), DamperStation(6)], modes=4)
+
+
+@pytest.fixture(scope="module")
+def at_one_ampere(rotor) -> RotorRunResult:
+    return simulate_rotor(rotor, speed=SPEED, current=ConstantCurrent(1.0), options=OPTIONS)
+
+
+def _rotor_dict(**changes):
+    article = _core.default_model()
+    station = {
+        "node": 0,
+        "cage_spring_stiffness_n_per_m": 8e6,
+        "damper": article["damper"],
+        "fluid": article["fluid"],
+    }
+    out = {
+        "structure": _shaft().to_dict(),
+        "dampers": [station, {**station, "node": 6}],
+        "outputs": [2, 4],
+        "modes": 4,
+    }
+    return {**out, **changes}
+
+
+def _station(node, **changes):
+    return {**_rotor_dict()["dampers"][0], "node": node, **changes}
+
+
+def _matrices(**changes):
+    m = _core.general_structure(_shaft().to_dict())
+    return {"matrices": {**m, **changes}, "unbalances": []}
+
+
+_N = 28  # 7 nodes × 4
+_ASYMMETRIC = _core.general_structure(_shaft().to_dict())["k"].copy()
+_ASYMMETRIC[0, 5] += 1e3
+
+
+@pytest.mark.parametrize(
+    ("changes", "expected"),
+    [
+        ({"dampers": [_station(9), _station(6)]}, "invalid dampers[0].node: 9"),
+        ({"dampers": [_station(6), _station(6)]}, "invalid dampers[1].node: 6"),
+        ({"dampers": [_station(0, bogus=1.0)]}, "dampers[0].bogus"),
+        (
+            {"dampers": [_station(0, damper={**_station(0)["damper"], "clearance_m": -1.0})]},
+            "dampers[0].damper.clearance_m",
+        ),
+        (
+            {"dampers": [_station(0, fluid={**_station(0)["fluid"], "viscosity_pa_s": "x"})]},
+            "dampers[0].fluid.viscosity_pa_s",
+        ),
+        ({"dampers": [_station(0, current={"kind": "bogus"})]}, "dampers[0].current.kind"),
+        ({"outputs": [2, 40]}, "outputs[1]"),
+        ({"modes": 99}, "invalid modes: 99"),
+        ({"structure": _matrices(k=np.zeros((_N - 4, _N - 4)))}, "matrices.k"),
+        ({"structure": _matrices(k=_ASYMMETRIC)}, "not symmetric"),
+        # A free rotor: no bearings, no dampers; and dampers without cage springs.
+        ({"dampers": []}, "structure.k: singular"),
+        (
+            {
+                "dampers": [
+                    _station(0, cage_spring_stiffness_n_per_m=0.0),
+                    _station(6, cage_spring_stiffness_n_per_m=0.0),
+                ]
+            },
+            "structure.k: singular",
+        ),
+        ({"bogus": 1}, "bogus"),
+    ],
+)
+def test_bad_rotor_input_is_named(changes, expected):
+    with pytest.raises(
+        mrsfd.InvalidInputError, match=expected.replace("[", r"\[").replace("]", r"\]")
+    ):
+        _core.general_validate(_rotor_dict(**changes))
+
+
+def test_bad_python_input_is_named(rotor):
+    with pytest.raises(mrsfd.InvalidInputError, match=r"dampers\[0\]\.node"):
+        RotorModel(_shaft(), [DamperStation(7), DamperStation(6)])
+    with pytest.raises(mrsfd.InvalidInputError, match="no support"):
+        sh.ShaftRotor(elements=_shaft().elements, discs=_shaft().discs)  # needs its bearings
+    with pytest.raises(mrsfd.InvalidInputError, match="options.bogus"):
+        _core.general_run_up(
+            rotor.to_dict(), SPEED.to_dict(), {"kind": "constant", "current_a": 1.0}, {"bogus": 1}
+        )
+    with pytest.raises(mrsfd.InvalidInputError, match="output"):
+        RotorRunOptions(output=3).to_core(rotor, SPEED)  # node 3 is not an output
+    with pytest.raises(mrsfd.InvalidInputError, match="initial"):
+        RotorRunOptions(initial="periodic")
+    options = {**OPTIONS.to_core(rotor, SPEED), "initial": "bogus"}
+    with pytest.raises(mrsfd.InvalidInputError, match=r"options.initial: \"bogus\""):
+        _core.general_run_up(
+            rotor.to_dict(), SPEED.to_dict(), {"kind": "constant", "current_a": 1.0}, options
+        )
+    with pytest.raises(mrsfd.InvalidInputError, match="unbalance_phase_deg"):
+        mrsfd.simulate(rotor, speed=SPEED, unbalance_phase_deg=10.0)  # belongs in options
+
+
+def test_the_test_rotor_values(rotor, at_one_ampere):
+    """Golden values of our own, from the settled start at the ramp (regenerate: print them
+    from this test, ``pytest -s``; 452.51 from rest there, the default before §16.7 had Newton)."""
+    r = at_one_ampere
+    print(f"R(1 A) = {r.R_um:.2f} μm at node {r.output_node}, {r.stats}")
+    assert r.R_um == pytest.approx(451.41, abs=0.05)
+    assert set(r.R_by_node_um) == {2, 4}
+    assert set(r.min_film_by_node_m) == {0, 6}
+    assert 0.0 < min(r.min_film_thickness_m) < 1e-3
+    assert r.positions.shape == (len(r.t_s), 12)  # 4 kept nodes × (y, z) + 4 modes
+
+
+def test_orbit_is_the_recorded_coordinate_at_kept_nodes_and_t_p_elsewhere(rotor, at_one_ampere):
+    r = at_one_ampere
+    raw = _core.general_run_up(
+        rotor.to_dict(),
+        SPEED.to_dict(),
+        {"kind": "constant", "current_a": 1.0},
+        OPTIONS.to_core(rotor, SPEED),
+    )
+    y, z = r.orbit(2)  # an output, kept physical: p holds it as it is
+    np.testing.assert_array_equal(np.column_stack([y, z]), raw["outputs_m"][0])
+    jy, jz = rotor.damper_coordinates[1]
+    np.testing.assert_array_equal(r.orbit(6)[0], r.positions[:, jy])
+    np.testing.assert_array_equal(r.orbit(6)[1], r.positions[:, jz])
+    t = rotor.transform  # node 3 is interior: q = T p
+    y3, z3 = r.orbit(3)
+    np.testing.assert_allclose(y3, r.positions @ t[12], rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(z3, r.positions @ t[13], rtol=1e-12, atol=1e-18)
+    assert np.all(r.radial(3) > 0.0)
+    with pytest.raises(mrsfd.InvalidInputError, match="node"):
+        r.orbit(7)
+
+
+def test_every_mode_kept_is_the_full_model():
+    """With every interior mode the Craig–Bampton model is the full model (§15): R and the
+    response at the interior node agree. (A four-element rotor, discs at nodes 1 and 3,
+    dampers at 0 and 4: the full model's stiff, undamped shaft modes make it slow.)"""
+    shaft = sh.FreeShaftRotor(
+        elements=[sh.ShaftElement(0.225, 0.06) for _ in range(4)],
+        discs=[sh.Disc(1, 100.0, 1.0, 0.6), sh.Disc(3, 100.0, 1.0, 0.6)],
+        unbalances=[sh.Unbalance(1, 5e-3), sh.Unbalance(3, 5e-3, 30.0)],
+    )
+    interior = 20 - 8  # 5 nodes × 4, less the kept translations of nodes 0, 1, 3, 4
+    runs = {}
+    for modes in (None, interior):
+        model = RotorModel(shaft, [DamperStation(0), DamperStation(4)], modes=modes)
+        runs[modes] = simulate_rotor(
+            model,
+            speed=SPEED,
+            current=LinearCurrentRamp.drop(0.3, 0.2),
+            # From rest: the comparison needs no settled start, and the full model's Newton
+            # would cost 41 stiff flows per iteration.
+            options=RotorRunOptions(t_end_s=0.5, initial="rest"),
+        )
+    full, reduced = runs[None], runs[interior]
+    print(f"R full {full.R_um:.6f} μm, all {interior} modes {reduced.R_um:.6f} μm")
+    assert reduced.R_um == pytest.approx(full.R_um, rel=1e-6)
+    assert reduced.radial(2).max() == pytest.approx(full.radial(2).max(), rel=1e-6)
+    assert runs[None].positions.shape[1] == 20
+
+
+def test_toml_round_trip_gives_an_equal_model_and_the_same_r(rotor, at_one_ampere, tmp_path):
+    with_own = rotor.replace(
+        dampers=[DamperStation(0, current=LinearCurrentRamp.drop(0.5, 0.6)), DamperStation(6)]
+    )
+    for model in (rotor, with_own, rotor.replace(modes=None)):
+        back = loads_rotor_model(model.to_toml())
+        assert back == model
+    path = tmp_path / "rotor.toml"
+    rotor.save(path)
+    again = mrsfd.general.load_rotor_model(path)
+    r = simulate_rotor(again, speed=SPEED, current=ConstantCurrent(1.0), options=OPTIONS)
+    assert r.R_um == at_one_ampere.R_um
+    bad = rotor.to_toml().replace("[dampers.damper]", "[dampers.damper]\nbogus_m = 1.0", 1)
+    with pytest.raises(mrsfd.ConfigError, match=r"dampers\[0\]\.damper\.bogus_m"):
+        loads_rotor_model(bad)
+    bad = rotor.to_toml().replace("node = 6\n", "node = 60\n")
+    with pytest.raises(mrsfd.ConfigError, match=r"dampers\[1\]\.node"):
+        loads_rotor_model(bad)
+    assert RotorModel.from_dict(rotor.to_dict()) == rotor
+
+
+def test_batch_failure_is_that_cases_value(rotor, at_one_ampere):
+    one = {"kind": "constant", "current_a": 1.0}
+    cases = [(one, 0.0), ({"kind": "bogus"}, 0.0), (one, np.pi / 2)]
+    opts = OPTIONS.replace(record=False).to_core(rotor, SPEED)
+    out = _core.general_run_batch(rotor.to_dict(), SPEED.to_dict(), cases, opts)
+    assert len(out) == 3
+    assert out[1]["kind"] == "InvalidInputError" and "cases[1].current.kind" in out[1]["error"]
+    assert max(out[0]["outputs_max_radial_displacement_m"]) * 1e6 == pytest.approx(
+        at_one_ampere.R_um, rel=1e-12
+    )
+    turned = simulate_rotor(
+        rotor,
+        speed=SPEED,
+        current=ConstantCurrent(1.0),
+        options=OPTIONS.replace(record=False, unbalance_phase_deg=90.0),
+    )
+    assert max(out[2]["outputs_max_radial_displacement_m"]) * 1e6 == pytest.approx(
+        turned.R_um, rel=1e-12
+    )
+
+
+def test_locked_dampers_raise_the_journal_modes(rotor):
+    speeds = [0.0, 100.0, 200.0]
+    free = rotor.campbell(speeds, count=4, dampers="free")
+    locked = rotor.campbell(speeds, count=4, dampers="locked")
+    for whirl in ("forward", "backward"):
+        assert np.all(locked.branch(whirl, 0) > 1.2 * free.branch(whirl, 0))
+    (cf, *_), (cl, *_) = (
+        rotor.critical_speeds(count=2),
+        rotor.critical_speeds(count=2, dampers="locked"),
+    )
+    print(
+        f"first critical speed: free {cf.speed_rad_s:.1f} rad/s, locked {cl.speed_rad_s:.1f} rad/s"
+    )
+    assert 150.0 < cf.speed_rad_s < 200.0 < cl.speed_rad_s < 250.0  # both inside the run-up
+    wn_free, wn_locked = rotor.natural_frequencies(), rotor.natural_frequencies("locked")
+    assert wn_locked[0] > wn_free[0]
+    response = rotor.unbalance_response([cf.speed_rad_s], dampers="free")
+    assert response.amplitudes.shape == (1, 28)
+    with pytest.raises(mrsfd.InvalidInputError, match="dampers"):
+        rotor.campbell(speeds, dampers="rigid")
+
+
+def test_simulate_takes_a_rotor_model(rotor, at_one_ampere):
+    r = mrsfd.simulate(rotor, speed=SPEED, current=ConstantCurrent(1.0), options=OPTIONS)
+    assert isinstance(r, RotorRunResult)
+    assert r.R_um == at_one_ampere.R_um
+    at_disc_4 = mrsfd.simulate(rotor, speed=SPEED, options=OPTIONS.replace(output=4, record=False))
+    assert at_disc_4.output_node == 4
+    assert at_disc_4.R_um == pytest.approx(at_one_ampere.R_by_node_um[4], rel=1e-12)
+
+
+def test_plot_radial_draws_the_chosen_nodes(at_one_ampere):
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ax = at_one_ampere.plot_radial(nodes=[0, 3, 4])
+    assert len(ax.lines) == 4  # three nodes and R
+    plt.close(ax.figure)
+
+
+def test_optimizer_improves_on_one_ampere(rotor, at_one_ampere):
+    best = optimize_rotor(rotor, speed=SPEED, options=OPTIONS, accuracy=0.05)
+    print(
+        f"optimum T = {best.T_s:.3f} s, dT = {best.dT_s:.3f} s, R = {best.R_um:.1f} μm "
+        f"(1 A: {at_one_ampere.R_um:.1f} μm), {best.evaluations} run-ups, {best.wall_time_s:.1f} s"
+    )
+    assert best.termination == "converged"
+    assert best.R_um < at_one_ampere.R_um - 20.0
+    assert len(best.history) == best.evaluations
+    check = simulate_rotor(
+        rotor, speed=SPEED, current=LinearCurrentRamp.drop(best.T_s, best.dT_s), options=OPTIONS
+    )
+    assert check.R_um == pytest.approx(best.R_um, rel=1e-9)
+
+
+def _ross():
+    with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+        warnings.simplefilter("ignore")
+        try:  # ROSS prints REFPROP notices on import; it breaks on import with plotly ≥ 6
+            import ross
+        except Exception as exc:  # pragma: no cover - ROSS is an optional extra
+            pytest.skip(f"ross is not importable: {exc}")
+    return ross
+
+
+def test_ross_rotor_with_its_bearings_replaced_is_the_native_rotor():
+    """ROSS's example rotor (six elements, two discs, bearings at nodes 0 and 6) with MR SFDs
+    for its bearings, imported through ROSS's matrices, against the same rotor described in
+    mrsfd from ROSS's element data: the same matrices and the same R."""
+    rs = _ross()
+    ross_rotor = rs.rotor_example()
+    unbalances = [sh.Unbalance(2, 1e-3), sh.Unbalance(4, 1e-3, 90.0)]
+    imported = mrsfd.Model.from_ross(
+        ross_rotor, dampers={0: mrsfd.Damper(), 6: DamperStation(6)}, unbalances=unbalances, modes=4
+    )
+    elements = [
+        sh.ShaftElement(
+            e.L,
+            e.odl,
+            e.idl,
+            sh.Material(e.material.rho, e.material.E, shear_modulus_pa=e.material.G_s),
+        )
+        for e in ross_rotor.shaft_elements
+    ]
+    discs = [sh.Disc(int(d.n), d.m, d.Ip, d.Id) for d in ross_rotor.disk_elements]
+    native = RotorModel(
+        sh.FreeShaftRotor(elements=elements, discs=discs, unbalances=unbalances),
+        [DamperStation(0), DamperStation(6)],
+        modes=4,
+    )
+    assert imported.outputs == native.outputs == (2, 4)
+    # The full structures with the cage springs (the reduced ones differ by the signs and
+    # rotations of repeated interior modes).
+    for name in "mkcg":
+        a, b = imported.linear_rotor().matrices, native.linear_rotor().matrices
+        scale = max(np.abs(getattr(b, name)).max(), 1.0)
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-12 * scale)
+    speed = CosineRamp(60.0, 180.0, 0.0, 0.5)  # through the first critical, 120 rad/s
+    options = RotorRunOptions(t_end_s=0.6, record=False)
+    r = [
+        simulate_rotor(m, speed=speed, current=ConstantCurrent(0.5), options=options)
+        for m in (imported, native)
+    ]
+    print(f"R: ROSS {r[0].R_um:.6f} μm, mrsfd {r[1].R_um:.6f} μm")
+    assert r[0].R_um == pytest.approx(r[1].R_um, rel=1e-7)
