@@ -54,9 +54,13 @@ pub fn critical_speeds(
     speeds_rad_s: &[f64],
     count: usize,
 ) -> Result<Vec<CriticalSpeed>> {
-    let diagram = campbell(matrices, speeds_rad_s, count)?;
+    // The lowest `count` forward modes are among the lowest 2·count of both whirls (each
+    // forward mode has its backward twin below it); asked for `count` only, the second
+    // forward mode was missing from every diagram and its critical speed never found.
+    let modes = 2 * count;
+    let diagram = campbell(matrices, speeds_rad_s, modes)?;
     let gap = |k: usize, w: f64| -> Result<Option<f64>> {
-        Ok(nth(&damped_modes(matrices, w, count)?, Whirl::Forward, k).map(|f| f - w))
+        Ok(nth(&damped_modes(matrices, w, modes)?, Whirl::Forward, k).map(|f| f - w))
     };
     let mut found = Vec::new();
     for k in 0..count {
