@@ -303,8 +303,12 @@ def test_optimizer_improves_on_one_ampere(rotor, at_one_ampere):
     assert best.termination == "converged"
     assert best.R_um < at_one_ampere.R_um - 20.0
     assert len(best.history) == best.evaluations
+    # The search starts every candidate at the box's earliest T (here 0 s) on one settled orbit.
     check = simulate_rotor(
-        rotor, speed=SPEED, current=LinearCurrentRamp.drop(best.T_s, best.dT_s), options=OPTIONS
+        rotor,
+        speed=SPEED,
+        current=LinearCurrentRamp.drop(best.T_s, best.dT_s),
+        options=OPTIONS.replace(start_time_s=0.0),
     )
     assert check.R_um == pytest.approx(best.R_um, rel=1e-9)
 

@@ -33,7 +33,7 @@ const DAMPER_KEYS: [&str; 5] = [
     "fluid",
     "current",
 ];
-const OPTION_KEYS: [&str; 12] = [
+const OPTION_KEYS: [&str; 13] = [
     "start_time_s",
     "t_end_s",
     "window_s",
@@ -46,6 +46,7 @@ const OPTION_KEYS: [&str; 12] = [
     "unbalance_phase_deg",
     "arc_points",
     "edge_points",
+    "initial_state",
 ];
 
 /// An `InvalidInputError` of a part read with the Jeffcott readers ("invalid damper.x: …")
@@ -208,6 +209,17 @@ fn options_from(
                 ))
             }
         };
+    }
+    // A state (p, v_m) to start from (a run's `initial_state`: a settled start solved once and
+    // shared by many runs); it replaces `initial`.
+    if let Some(v) = s.get_opt("initial_state")? {
+        let x: Vec<f64> = v.extract().map_err(|_| {
+            invalid(
+                "options.initial_state",
+                &crate::convert::given(&v, "a list of numbers (p, v_m)"),
+            )
+        })?;
+        o.initial = GeneralInitial::State(x.into());
     }
     if let Some(v) = s.f64_opt("rtol")? {
         o.control.rtol = v;

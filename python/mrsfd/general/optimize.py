@@ -42,7 +42,9 @@ def optimize_rotor(
 
     For a cosine speed ramp (t_0, t_a) the defaults are the article's, scaled: start
     (t_0 + t_a/2, 0.4 t_a), edges (0.4 t_a, 0.4 t_a), bounds T in [t_0 − t_a, t_0 + t_a],
-    ΔT in [0, 2 t_a]. Ctrl-C raises ``mrsfd.Interrupted`` with the result so far in
+    ΔT in [0, 2 t_a]. Unless ``options.start_time_s`` is set, every candidate starts at the
+    box's earliest T (not before 0 s) on one settled orbit under the ramp's first current,
+    solved once. Ctrl-C raises ``mrsfd.Interrupted`` with the result so far in
     ``partial``.
     """
     _of_type("rotor", rotor, RotorModel)
@@ -66,6 +68,21 @@ def optimize_rotor(
     ramp = (0.0, 1.0) if run_down else (1.0, 0.0)
     rotor_d, speed_d = rotor.to_dict(), speed.to_dict()
     opts = options.to_core(rotor, speed)
+    if options.start_time_s is None:
+        # Every candidate starts at the earliest T of the box, on one settled orbit under the
+        # ramp's first current, solved once (multi-dof.md §16.7): the same start for all, and
+        # one settling instead of one per population.
+        opts["start_time_s"] = max(0.0, min(box[0][0], opts["start_time_s"]))
+    if opts.get("initial") == "settled":
+        held = {"kind": "constant", "current_a": ramp[0]}
+        t0 = opts["start_time_s"]
+        settle = {**opts, "t_end_s": t0 + 1e-3, "window_s": (t0, t0 + 1e-3), "record": False}
+        opts = {
+            **{k: v for k, v in opts.items() if k != "initial"},
+            "initial_state": list(
+                _core.general_run_up(rotor_d, speed_d, held, settle, cancel)["initial_state"]
+            ),
+        }
     chosen = None if options.output is None else _output_index(rotor, options.output)
     history: list[list[Any]] = []
 
