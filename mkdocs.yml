@@ -53,6 +53,7 @@ nav:
   - Tutorial: tutorial.md
   - Sweeps and landscapes: sweeps.md
   - Schedule design: design.md
+  - Your own rotor (multi-DOF): rotors.md
   - Reference:
       - Command line: reference/cli.md
       - Python API: reference/python.md

@@ -118,6 +118,35 @@ def points_of_one_phase(threads: int, repeats: int, points: int) -> dict:
     return python_in_subprocess(code, threads)
 
 
+def general_points_of_one_phase(threads: int, repeats: int, points: int) -> dict:
+    """Per-point cost of R for the example's two-disc overhung rotor (examples/overhung_rotor.py,
+    20 elements reduced to 10 modes), window only, the points sharing one settled start: the
+    cost of a batch of `points` less that of one point (which pays the settled start)."""
+    code = (
+        "import json, sys, time, numpy as np\n"
+        f"sys.path.insert(0, {str(HERE.parent / 'examples')!r})\n"
+        "from overhung_rotor import overhung_rotor, RUN_UP, drop\n"
+        "from mrsfd import _core\n"
+        "rotor = overhung_rotor(modes=10)\n"
+        "r, s = rotor.to_dict(), RUN_UP.to_dict()\n"
+        "o = {'initial': 'settled', 'start_time_s': 10.2, 't_end_s': 11.2, 'record': False}\n"
+        f"T = np.linspace(10.4, 10.6, {points}); dT = np.linspace(0.5, 0.7, {points})\n"
+        "cases = [(drop(a, b).to_dict(), 0.0) for a, b in zip(T, dT)]\n"
+        "def best(cases):\n"
+        "    b = float('inf')\n"
+        f"    for _ in range({repeats}):\n"
+        "        t = time.perf_counter(); out = _core.general_run_batch(r, s, cases, o)\n"
+        "        b = min(b, time.perf_counter() - t)\n"
+        "    assert all('error' not in x for x in out), out\n"
+        "    return b, out\n"
+        "many, out = best(cases); one, _ = best(cases[:1])\n"
+        "steps = sum(x['steps'] for x in out)\n"
+        "print(json.dumps({'wall_s': many - one, 'points': len(cases) - 1, 'settle_s': one,"
+        " 'steps': steps, 'size': len(out[0]['final_state'])}))\n"
+    )
+    return python_in_subprocess(code, threads)
+
+
 def scipy_case(span: float, current: float) -> dict:
     import scipy_baseline
 
@@ -186,6 +215,16 @@ def main(argv=None) -> None:
         f"objective in a search (12 points of psi 240 on one settled orbit, one core): "
         f"{same_phase['wall_s'] / 12 * 1e3:.1f} ms per point, "
         f"{same_phase['steps'] / 12:.0f} steps per point"
+    )
+    general = general_points_of_one_phase(1, repeats, 12)
+    jeffcott_point = same_phase["wall_s"] / 12
+    general_point = general["wall_s"] / general["points"]
+    print(
+        f"objective of the two-disc overhung rotor (examples/overhung_rotor.py, 10 modes, "
+        f"state of {general['size']}), window only, on one settled start, one core: "
+        f"{general_point * 1e3:.1f} ms per point ({general_point / jeffcott_point:.1f}x the "
+        f"Jeffcott objective above; budget 5x); its settled start "
+        f"{general['settle_s'] * 1e3:.0f} ms once"
     )
     one_search = search_in_subprocess(1, [240.0])
     print(

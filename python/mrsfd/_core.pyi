@@ -218,4 +218,11 @@ def general_run_batch(
     options: dict[str, Any] | None = None,
     cancel: CancelToken | None = None,
 ) -> list[dict[str, Any]]: ...
+def general_steady_response(
+    rotor: dict[str, Any],
+    speeds_rad_s: list[float],
+    current: dict[str, Any],
+    options: dict[str, Any] | None = None,
+    cancel: CancelToken | None = None,
+) -> list[dict[str, Any]]: ...
 def _panic_for_test(place: str) -> None: ...

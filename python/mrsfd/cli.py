@@ -300,6 +300,10 @@ def build_parser() -> argparse.ArgumentParser:
     cfg_commands = cfg.add_subparsers(dest="config_command", required=True, metavar="ACTION")
     show = cfg_commands.add_parser("show", help="print the default (the article's) TOML")
     show.set_defaults(run=_config_show)
+
+    from mrsfd.general.cli import add_rotor_command
+
+    add_rotor_command(commands, _finite_float, _positive_int)
     return parser
 
 

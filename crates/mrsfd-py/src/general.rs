@@ -8,8 +8,8 @@ use crate::errors::{boundary, exceptions, invalid, raise, to_py, INVALID, NAMES}
 use crate::interrupt::{cancel_of, interrupted, interruptible, one_run, CancelToken};
 use crate::rotor::{real_array, structure_from};
 use mrsfd_core::general::{
-    run_up, run_up_batch, AssembledRotor, DamperStation, GeneralCase, GeneralInitial, GeneralRun,
-    RotorOnDampers, RunUpOptions, Station,
+    run_up, run_up_batch, steady_response, AssembledRotor, DamperStation, GeneralCase,
+    GeneralInitial, GeneralRun, RotorOnDampers, RunUpOptions, Station,
 };
 use mrsfd_core::rotor::{check_support, Matrices};
 use mrsfd_core::simulate::unbalance_phase_rad;
@@ -510,6 +510,72 @@ pub fn general_run_batch<'py>(
     })
 }
 
+/// The nonlinear frequency response (multi-dof.md §18): at each speed, the settled orbit under
+/// `current` held at its value at the start time, over one period: a dict per speed with
+/// `speed_rad_s`, `outputs_max_radial_displacement_m`, `min_film_thickness_m`, or
+/// {"speed_rad_s", "error", "kind"} where it did not settle. Ctrl-C raises `Interrupted`.
+#[pyfunction]
+#[pyo3(signature = (rotor, speeds_rad_s, current, options=None, cancel=None))]
+pub fn general_steady_response<'py>(
+    py: Python<'py>,
+    rotor: &Bound<'py, PyAny>,
+    speeds_rad_s: Vec<f64>,
+    current: &Bound<'py, PyAny>,
+    options: Option<&Bound<'py, PyAny>>,
+    cancel: Option<PyRef<'py, CancelToken>>,
+) -> PyResult<Bound<'py, PyList>> {
+    boundary(|| {
+        let r = rotor_from(rotor)?;
+        let c = current_from(current)?;
+        let (o, shift) = options_from(options, cancel)?;
+        let a = assembled(&r, shift)?;
+        for (i, &w) in speeds_rad_s.iter().enumerate() {
+            if !(w.is_finite() && w > 0.0 && w <= 1e6) {
+                return Err(invalid(
+                    &format!("speeds_rad_s[{i}]"),
+                    &format!("{w} (allowed: 0 < speed ≤ 1e6 rad/s)"),
+                ));
+            }
+        }
+        let run = interruptible(py, &o.cancel, || {
+            steady_response(&a.rotor, &speeds_rad_s, &c, &o)
+        })?;
+        let out = PyList::empty(py);
+        let mut cancelled = 0;
+        for (&w, point) in speeds_rad_s.iter().zip(run.value) {
+            let item = match point {
+                Ok(orbit) => {
+                    let d = PyDict::new(py);
+                    d.set_item("speed_rad_s", w)?;
+                    d.set_item("outputs_max_radial_displacement_m", orbit.max_radial_m)?;
+                    let films: Vec<f64> =
+                        orbit.min_film_thickness.iter().map(|e| e.value).collect();
+                    d.set_item("min_film_thickness_m", films)?;
+                    d
+                }
+                Err(e) => {
+                    if matches!(e, MrsfdError::Cancelled { .. }) {
+                        cancelled += 1;
+                    }
+                    let d = failure(py, e.to_string(), kind_of(&e))?;
+                    d.set_item("speed_rad_s", w)?;
+                    d
+                }
+            };
+            out.append(item)?;
+        }
+        if cancelled > 0 || run.signal.is_some() {
+            let message = format!(
+                "interrupted: {} of {} speeds finished",
+                speeds_rad_s.len() - cancelled,
+                speeds_rad_s.len()
+            );
+            return Err(interrupted(py, run.signal, message, Some(out.into_any())));
+        }
+        Ok(out)
+    })
+}
+
 /// Register the functions on the `_core` module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(general_structure, m)?)?;
@@ -517,5 +583,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(general_assemble, m)?)?;
     m.add_function(wrap_pyfunction!(general_run_up, m)?)?;
     m.add_function(wrap_pyfunction!(general_run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(general_steady_response, m)?)?;
     Ok(())
 }

@@ -6,12 +6,14 @@ from a ``ShaftRotor``, TOML or ROSS), its run-up (``simulate_rotor``, also reach
 - ``rotor.py``: the model, its dict and TOML forms, ROSS import, the linear verbs.
 - ``run.py``: the run-up options, the run-up and its result (the response at any node).
 - ``optimize.py``: the evolution search on R(T, ΔT) over parallel run-ups.
+- ``response.py``: the nonlinear frequency response (settled orbits at constant speeds).
 - ``plotting.py``: the figures of a run.
 """
 
 from __future__ import annotations
 
 from mrsfd.general.optimize import optimize_rotor
+from mrsfd.general.response import steady_response_rotor
 from mrsfd.general.rotor import DamperStation, RotorModel, load_rotor_model, loads_rotor_model
 from mrsfd.general.run import RotorRunOptions, RotorRunResult, simulate_rotor
 
@@ -24,4 +26,5 @@ __all__ = [
     "loads_rotor_model",
     "optimize_rotor",
     "simulate_rotor",
+    "steady_response_rotor",
 ]

@@ -1,0 +1,135 @@
+"""The general rotor from the command line (``mrsfd rotor``), its frequency response, and the
+two-disc overhung example (examples/overhung_rotor.py, docs/rotors.md §6)."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import mrsfd
+import mrsfd.shaft as sh
+import pytest
+from mrsfd.cli import main
+from mrsfd.general import (
+    DamperStation,
+    RotorModel,
+    RotorRunOptions,
+    simulate_rotor,
+    steady_response_rotor,
+)
+from mrsfd.schedules import ConstantCurrent, ConstantSpeed, CosineRamp, LinearCurrentRamp
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+@pytest.fixture(scope="module")
+def small() -> RotorModel:
+    """Six elements, two 100 kg discs, the article's dampers at both ends, 4 modes."""
+    shaft = sh.FreeShaftRotor(
+        elements=[sh.ShaftElement(0.15, 0.06) for _ in range(6)],
+        discs=[sh.Disc(2, 100.0, 1.0, 0.6), sh.Disc(4, 100.0, 1.0, 0.6)],
+        unbalances=[sh.Unbalance(2, 5e-3), sh.Unbalance(4, 5e-3, 30.0)],
+    )
+    return RotorModel(shaft, [DamperStation(0), DamperStation(6)], modes=4)
+
+
+@pytest.fixture(scope="module")
+def small_toml(small, tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("rotor") / "small.toml"
+    small.save(path)
+    return path
+
+
+def _json(capsys, argv: list[str]) -> dict:
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_show_gives_the_models_critical_speeds(capsys, small, small_toml):
+    out = _json(capsys, ["rotor", "show", str(small_toml), "--json"])
+    assert out["nodes"] == 7 and out["dampers"] == [0, 6] and out["outputs"] == [2, 4]
+    assert out["coordinates"] == 12  # 4 kept nodes × (y, z) + 4 modes
+    free = [c.speed_rad_s for c in small.critical_speeds(count=3)]
+    assert out["critical_speeds_free_rad_s"] == pytest.approx(free, rel=1e-12)
+    assert min(out["critical_speeds_locked_rad_s"]) > min(free)
+
+
+def test_simulate_is_simulate_rotor(capsys, small, small_toml):
+    argv = ["rotor", "simulate", str(small_toml), "--speed", "150,250,0.2,1", "--t-end", "1.4"]
+    out = _json(capsys, [*argv, "--drop-start", "0.5", "--drop-duration", "0.4", "--json"])
+    direct = simulate_rotor(
+        small,
+        speed=CosineRamp(150.0, 250.0, 0.2, 1.0),
+        current=LinearCurrentRamp.drop(0.5, 0.4),
+        options=RotorRunOptions(t_end_s=1.4, record=False),
+    )
+    assert out["R_um"] == pytest.approx(direct.R_um, rel=1e-12)
+    assert set(out["R_by_node_um"]) == {"2", "4"}
+    assert set(out["min_film_by_node_um"]) == {"0", "6"}
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--drop-start", "0.5"], "--drop-start and --drop-duration go together"),
+        (["--speed", "150,250,0.2"], "FROM,TO,START,DURATION"),
+        (["--psi", "nan"], "finite number"),
+    ],
+)
+def test_bad_flags_are_usage_errors(capsys, small_toml, argv, message):
+    assert main(["rotor", "simulate", str(small_toml), *argv]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_a_bad_rotor_file_is_named(capsys, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("modes = 4\n[[dampers]]\nnode = 99\n", encoding="utf-8")
+    assert main(["rotor", "show", str(bad)]) == 2
+    assert "bad.toml" in capsys.readouterr().err
+
+
+def test_steady_response_is_the_settled_run(small):
+    """At a constant speed, the response's peak is the peak of a settled run over a period,
+    and the command prints the same rows."""
+    speeds = [180.0, 240.0]
+    table = steady_response_rotor(small, speeds, ConstantCurrent(1.0))
+    assert list(table.status) == ["ok", "ok"]
+    for speed, row in zip(speeds, table.itertuples(), strict=True):
+        run = simulate_rotor(
+            small,
+            speed=ConstantSpeed(speed),
+            current=ConstantCurrent(1.0),
+            options=RotorRunOptions(start_time_s=0.0, t_end_s=2 * math.pi / speed, record=False),
+        )
+        peak = max(run.max_radial_run_m) * 1e6
+        assert row.R_um == pytest.approx(peak, rel=1e-9)
+        assert row.R_um == pytest.approx(max(row.R_2_um, row.R_4_um))
+
+
+def test_response_command_prints_the_table(capsys, small_toml):
+    out = _json(capsys, ["rotor", "response", str(small_toml), "--speeds", "180:240:2", "--json"])
+    assert [r["speed_rad_s"] for r in out["rows"]] == [180.0, 240.0]
+    assert all(r["status"] == "ok" for r in out["rows"])
+
+
+def test_the_overhung_example_runs_and_its_drop_beats_the_constants(tmp_path):
+    """The example's short search: its drop already beats constant 1 A and 0 A; its rotor
+    passes both free critical speeds and the first locked one."""
+    sys.path.insert(0, str(EXAMPLES))
+    try:
+        import overhung_rotor
+    finally:
+        sys.path.pop(0)
+    out = overhung_rotor.main(["--quick", "--json", str(tmp_path / "out.json")])
+    free, locked = out["critical_speeds_free_rad_s"], out["critical_speeds_locked_rad_s"]
+    ramp = overhung_rotor.RUN_UP
+    assert ramp.from_rad_s < free[0] < free[1] < locked[0] < ramp.to_rad_s
+    rows = out["schedules"]
+    best = next(v for k, v in rows.items() if k.startswith("optimized"))
+    assert best["R_um"] < rows["constant 1 A"]["R_um"]
+    assert best["R_um"] < rows["constant 0 A"]["R_um"]
+    assert best["R_um"] == pytest.approx(out["optimized"]["R_um"], rel=1e-9)
+    assert json.loads((tmp_path / "out.json").read_text())["optimized"]["T_s"] > 0.0
+    assert isinstance(mrsfd.Model.article(), mrsfd.Model)
