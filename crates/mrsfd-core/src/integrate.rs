@@ -15,7 +15,8 @@ type Mat = NalgebraMat<f64>;
 type Lu = NalgebraLU<f64>;
 
 /// Integration method (all from diffsol).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Method {
     /// Variable-order BDF/NDF (stiff).
     Bdf,

@@ -14,12 +14,14 @@ pub mod linear;
 pub mod model;
 pub mod objective;
 pub mod optimize;
+pub mod options;
 pub mod periodic;
 pub mod response;
 mod roots;
 pub mod rotor;
 pub mod schedule;
 pub mod simulate;
+pub mod tagged;
 
 pub use cancel::Cancel;
 pub use error::{MrsfdError, Result};

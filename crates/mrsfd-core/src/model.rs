@@ -4,12 +4,14 @@
 //! (`[rotor] disc_mass_kg = 250.0`), so an error can name the field a user wrote.
 
 use crate::error::{within, MrsfdError, Result};
+use serde::{Deserialize, Serialize};
 
 /// Vacuum permeability μ_0 (H/m).
 pub const VACUUM_PERMEABILITY: f64 = 4.0e-7 * std::f64::consts::PI;
 
 /// The Jeffcott rotor (docs/theory/rotor.md §1).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Rotor {
     pub disc_mass_kg: f64,
     pub shaft_stiffness_n_per_m: f64,
@@ -22,7 +24,8 @@ pub struct Rotor {
 }
 
 /// How the damper film acts on the journal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum FilmModel {
     /// Bilinear (biviscous) MR oil with cavitation, docs/theory/film.md §4.
     Biviscous,
@@ -31,6 +34,7 @@ pub enum FilmModel {
     /// Bingham limit η_C → ∞ (film force only; set-valued at rest, so not simulated).
     Bingham,
     /// No film: the journal moves on the cage springs alone (dampers free).
+    #[serde(rename = "none")]
     NoFilm,
     /// Rigid supports: the journal is held at the damper centre (dampers locked).
     Rigid,
@@ -64,7 +68,8 @@ impl FilmModel {
 }
 
 /// Geometry of one squeeze film damper.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Damper {
     /// D, the damper gap diameter (R_D = D/2).
     pub gap_diameter_m: f64,
@@ -75,7 +80,8 @@ pub struct Damper {
 
 /// The magnetorheological oil and the coil design (docs/theory/rotor.md §2,
 /// docs/theory/film.md §3–§4).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct MrFluid {
     /// η, outside a magnetic field.
     pub viscosity_pa_s: f64,
@@ -91,10 +97,12 @@ pub struct MrFluid {
     pub damper_design_parameter: f64,
     /// τ_coil, the first-order lag of the coil current behind its command
     /// (docs/theory/schedules.md §7); 0 is an ideal coil, as the article's.
+    #[serde(default)]
     pub coil_time_constant_s: f64,
 }
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Model {
     pub rotor: Rotor,
     pub damper: Damper,

@@ -6,10 +6,13 @@
 //! segment is never seen early (one-sided limits, as diffrax's `jump_ts`).
 
 use crate::error::{finite, positive, within, MrsfdError, Result};
+use crate::tagged::{self, Tagged};
+use serde::{Deserialize, Deserializer, Serialize};
 use std::f64::consts::PI;
 
-/// Rotor speed ω(t), rad/s.
-#[derive(Debug, Clone, PartialEq)]
+/// Rotor speed ω(t), rad/s. As a table: `{kind = "cosine_ramp", from_rad_s = 150.0, ...}`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum SpeedSchedule {
     Constant {
         speed_rad_s: f64,
@@ -28,8 +31,9 @@ pub enum SpeedSchedule {
     },
 }
 
-/// Coil current I(t), A.
-#[derive(Debug, Clone, PartialEq)]
+/// Coil current I(t), A. As a table: `{kind = "linear_ramp", from_a = 1.0, ...}`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum CurrentSchedule {
     Constant {
         current_a: f64,
@@ -63,7 +67,8 @@ pub enum CurrentSchedule {
 }
 
 /// What the vibration controller measures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Measured {
     /// |r| of the disc centre, the quantity R takes its peak of.
     Disc,
@@ -105,7 +110,8 @@ impl Measured {
 /// amplitude (the peak of the samples over the last `peak_hold_revolutions`) reaches
 /// `switch_down_above_m` and `high_a` again once it falls to `switch_up_below_m`; each change of
 /// command is a ramp at |high − low| / `ramp_s`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Feedback {
     pub measured: Measured,
     pub high_a: f64,
@@ -119,7 +125,89 @@ pub struct Feedback {
     pub sample_period_s: f64,
     /// The amplitude the law compares: the largest sample over the last this many revolutions
     /// (a peak hold, as a vibration monitor shows it); 0 is the instantaneous sample.
+    #[serde(default)]
     pub peak_hold_revolutions: f64,
+}
+
+// The tables are read through externally tagged mirrors (crate::tagged says why).
+
+#[derive(Deserialize)]
+#[serde(
+    remote = "SpeedSchedule",
+    rename_all = "snake_case",
+    deny_unknown_fields
+)]
+enum SpeedScheduleTable {
+    Constant {
+        speed_rad_s: f64,
+    },
+    CosineRamp {
+        from_rad_s: f64,
+        to_rad_s: f64,
+        start_s: f64,
+        duration_s: f64,
+    },
+    Table {
+        time_s: Vec<f64>,
+        speed_rad_s: Vec<f64>,
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(
+    remote = "CurrentSchedule",
+    rename_all = "snake_case",
+    deny_unknown_fields
+)]
+enum CurrentScheduleTable {
+    Constant {
+        current_a: f64,
+    },
+    LinearRamp {
+        from_a: f64,
+        to_a: f64,
+        start_s: f64,
+        duration_s: f64,
+    },
+    Table {
+        time_s: Vec<f64>,
+        current_a: Vec<f64>,
+    },
+    Pchip {
+        time_s: Vec<f64>,
+        current_a: Vec<f64>,
+    },
+    SpeedTable {
+        speed_rad_s: Vec<f64>,
+        current_a: Vec<f64>,
+    },
+    Feedback(Feedback),
+}
+
+impl<'de> Tagged<'de> for SpeedSchedule {
+    const WHAT: &'static str = "a speed schedule";
+    fn externally<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        SpeedScheduleTable::deserialize(d)
+    }
+}
+
+impl<'de> Deserialize<'de> for SpeedSchedule {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        tagged::deserialize(d)
+    }
+}
+
+impl<'de> Tagged<'de> for CurrentSchedule {
+    const WHAT: &'static str = "a current schedule";
+    fn externally<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        CurrentScheduleTable::deserialize(d)
+    }
+}
+
+impl<'de> Deserialize<'de> for CurrentSchedule {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        tagged::deserialize(d)
+    }
 }
 
 impl SpeedSchedule {

@@ -18,7 +18,8 @@ use crate::schedule::{
 use std::cell::Cell;
 
 /// How the run begins.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Initial {
     /// On the settled orbit at constant speed and current (shooting); the default.
     Periodic,
@@ -26,6 +27,7 @@ pub enum Initial {
     Rest,
     /// A given state (y, z, ẏ, ż, y_D, z_D) at the start time, e.g. a settled orbit
     /// computed once and shared by many runs that differ only after the start.
+    #[serde(skip)]
     State([f64; 6]),
 }
 

@@ -13,7 +13,8 @@ pub const DOF_PER_NODE: usize = 4;
 
 /// What sits where along the shaft. Element i joins node i to node i + 1, so the nodes are
 /// 0..=elements.len(); discs, bearings and unbalances name the node they sit at.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(from = "super::table::LayoutTable")]
 pub struct RotorLayout {
     pub elements: Vec<ShaftElement>,
     pub discs: Vec<Disc>,

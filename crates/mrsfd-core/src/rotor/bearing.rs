@@ -6,16 +6,23 @@ use nalgebra::Matrix2;
 /// Stiffness and damping on a node's (y, z): the force on the shaft is −K_b r − C_b ṙ.
 /// The cross terms (k_yz, k_zy, c_yz, c_zy) default to 0; a fluid-film bearing's
 /// k_yz ≠ k_zy makes the global K non-symmetric.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Bearing {
     pub node: usize,
     pub k_yy_n_per_m: f64,
+    #[serde(default)]
     pub k_yz_n_per_m: f64,
+    #[serde(default)]
     pub k_zy_n_per_m: f64,
     pub k_zz_n_per_m: f64,
+    #[serde(default)]
     pub c_yy_n_s_per_m: f64,
+    #[serde(default)]
     pub c_yz_n_s_per_m: f64,
+    #[serde(default)]
     pub c_zy_n_s_per_m: f64,
+    #[serde(default)]
     pub c_zz_n_s_per_m: f64,
 }
 

@@ -5,13 +5,16 @@ use nalgebra::Matrix4;
 
 /// A rigid disc whose centre of mass sits on the shaft axis at `node`; its unbalance, if
 /// any, is an [`Unbalance`](super::unbalance::Unbalance) at the same node.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Disc {
     pub node: usize,
     pub mass_kg: f64,
     /// I_p, about the shaft axis.
+    #[serde(default)]
     pub polar_inertia_kg_m2: f64,
     /// I_d, about a diameter through the centre of mass.
+    #[serde(default)]
     pub diametral_inertia_kg_m2: f64,
 }
 

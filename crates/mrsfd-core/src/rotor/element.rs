@@ -13,7 +13,7 @@ use std::f64::consts::PI;
 pub type ElementMatrix = SMatrix<f64, 8, 8>;
 
 /// A uniform hollow (or solid, inner diameter 0) circular shaft segment between two nodes.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ShaftElement {
     pub length_m: f64,
     pub inner_diameter_m: f64,

@@ -3,7 +3,8 @@
 use crate::error::{within, MrsfdError, Result};
 
 /// An isotropic, linear elastic shaft material.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "super::table::MaterialTable")]
 pub struct Material {
     pub density_kg_per_m3: f64,
     /// E.

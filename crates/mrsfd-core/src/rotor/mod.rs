@@ -13,6 +13,7 @@ pub mod material;
 pub mod modal;
 pub mod reduction;
 pub mod response;
+pub mod table;
 pub mod unbalance;
 
 pub use assembly::{Matrices, RotorLayout, ShaftModel, DOF_PER_NODE};
@@ -24,4 +25,5 @@ pub use material::Material;
 pub use modal::{damped_modes, undamped_modes, Mode, UndampedModes, Whirl};
 pub use reduction::{craig_bampton, Reduction};
 pub use response::{unbalance_response, UnbalanceResponse};
+pub use table::LayoutTable;
 pub use unbalance::Unbalance;

@@ -5,11 +5,13 @@ use nalgebra::DVector;
 
 /// An unbalance U = m e (kg m) at `node`, pointing at the angle ϑ + φ from +y towards +z,
 /// ϑ the rotation angle of the shaft.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Unbalance {
     pub node: usize,
     pub magnitude_kg_m: f64,
-    /// φ.
+    /// φ; `phase_deg` in a table (default 0).
+    #[serde(rename = "phase_deg", default, with = "super::table::degrees")]
     pub phase_rad: f64,
 }
 
