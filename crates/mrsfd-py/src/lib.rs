@@ -11,6 +11,7 @@ mod response;
 mod rotor;
 mod run;
 mod search;
+mod table;
 
 use convert::{current_from, model_from, model_to, options_from, speed_from};
 use errors::{boundary, exceptions, invalid, to_py, NAMES};

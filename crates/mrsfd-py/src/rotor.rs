@@ -5,10 +5,11 @@
 
 use crate::convert::{given, Section};
 use crate::errors::{boundary, invalid, to_py};
+use crate::table::from_table;
 use mrsfd_core::rotor::response::check_unbalances;
 use mrsfd_core::rotor::{
-    campbell, critical_speeds, damped_modes, unbalance_response, undamped_modes, Bearing, Disc,
-    Material, Mode, ShaftElement, ShaftModel, Unbalance, Whirl,
+    campbell, critical_speeds, damped_modes, unbalance_response, undamped_modes, Mode, RotorLayout,
+    ShaftModel, Unbalance, Whirl,
 };
 use nalgebra::{Complex, DMatrix};
 use numpy::ndarray::Array2;
@@ -16,8 +17,11 @@ use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-/// What the shaft's dicts need beyond the model's sections: defaults, node numbers and lists
-/// of tables ("bearings[1]").
+/// What part dicts without a serde form need beyond the model's sections: defaults, node
+/// numbers and lists of tables ("bearings[1]"). Unused here since the shaft's tables are read
+/// by serde; kept for the general rotor's binding (general.rs, written on main), which reads
+/// its parts with them.
+#[allow(dead_code)]
 impl<'py> Section<'py> {
     pub(crate) fn f64_or(&self, key: &str, default: f64) -> PyResult<f64> {
         self.get_opt(key)?
@@ -49,61 +53,6 @@ impl<'py> Section<'py> {
     }
 }
 
-const MATERIAL_KEYS: [&str; 4] = [
-    "density_kg_per_m3",
-    "youngs_modulus_pa",
-    "shear_modulus_pa",
-    "poisson_ratio",
-];
-
-/// ρ, E and either G or ν (not both).
-fn material_from(t: &Section<'_>) -> PyResult<Material> {
-    t.check_keys(&MATERIAL_KEYS)?;
-    let (rho, e) = (t.f64("density_kg_per_m3")?, t.f64("youngs_modulus_pa")?);
-    match (t.get_opt("shear_modulus_pa")?, t.get_opt("poisson_ratio")?) {
-        (Some(g), None) => Ok(Material {
-            density_kg_per_m3: rho,
-            youngs_modulus_pa: e,
-            shear_modulus_pa: t.number("shear_modulus_pa", &g)?,
-        }),
-        (None, Some(nu)) => {
-            let nu = t.number("poisson_ratio", &nu)?;
-            if !(nu > -1.0 && nu <= 0.5) {
-                return Err(invalid(
-                    &t.field("poisson_ratio"),
-                    &format!("{nu} (allowed: more than -1, at most 0.5)"),
-                ));
-            }
-            Ok(Material::from_poisson(rho, e, nu))
-        }
-        _ => Err(invalid(
-            &t.field("shear_modulus_pa"),
-            "give exactly one of shear_modulus_pa and poisson_ratio",
-        )),
-    }
-}
-
-fn unbalances_from(top: &Section<'_>) -> PyResult<Vec<Unbalance>> {
-    top.list("unbalances")?
-        .iter()
-        .map(|u| {
-            u.check_keys(&["node", "magnitude_kg_m", "phase_deg"])?;
-            let phase_deg = u.f64_or("phase_deg", 0.0)?;
-            if !(-1e4..=1e4).contains(&phase_deg) {
-                return Err(invalid(
-                    &u.field("phase_deg"),
-                    &format!("{phase_deg} (allowed: -1e4 to 1e4 deg)"),
-                ));
-            }
-            Ok(Unbalance {
-                node: u.node()?,
-                magnitude_kg_m: u.f64("magnitude_kg_m")?,
-                phase_rad: phase_deg.to_radians(),
-            })
-        })
-        .collect()
-}
-
 fn matrix_from(t: &Section<'_>, key: &str) -> PyResult<DMatrix<f64>> {
     let v = t.get(key)?;
     let a: PyReadonlyArray2<'_, f64> = v.extract().map_err(|_| {
@@ -116,114 +65,42 @@ fn matrix_from(t: &Section<'_>, key: &str) -> PyResult<DMatrix<f64>> {
     Ok(DMatrix::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)]))
 }
 
-/// A validated shaft model and its unbalances from the rotor dict: either `elements` (with
-/// `discs`, `bearings`, an optional default `material`) or `matrices` {m, k, c, g}.
+/// A validated shaft model and its unbalances from the rotor dict: either the layout's tables
+/// (`elements`, `discs`, `bearings`, an optional default `material`: the core's serde form,
+/// mrsfd_core::rotor::LayoutTable) or `matrices` {m, k, c, g}, read here by hand because they
+/// are NumPy arrays, which no serde format reads.
 fn shaft_from(obj: &Bound<'_, PyAny>) -> PyResult<(ShaftModel, Vec<Unbalance>)> {
     let mut top = Section::new(obj, "rotor")?;
     top.path.clear(); // the keys are named from the top: "bearings[1].node"
+    let Some(m) = top.get_opt("matrices")? else {
+        let layout: RotorLayout = from_table(obj, "", "rotor")?;
+        let unbalances = layout.unbalances.clone();
+        return Ok((ShaftModel::new(layout).map_err(to_py)?, unbalances));
+    };
     top_keys(&top)?;
-    let unbalances = unbalances_from(&top)?;
-    if let Some(m) = top.get_opt("matrices")? {
-        for key in ["elements", "discs", "bearings", "material"] {
-            if top.get_opt(key)?.is_some() {
-                return Err(invalid(
-                    key,
-                    "not with matrices (allowed: elements, discs, bearings or matrices)",
-                ));
-            }
+    for key in ["elements", "discs", "bearings", "material"] {
+        if top.get_opt(key)?.is_some() {
+            return Err(invalid(
+                key,
+                "not with matrices (allowed: elements, discs, bearings or matrices)",
+            ));
         }
-        let t = Section::new(&m, "matrices")?;
-        t.check_keys(&["m", "k", "c", "g"])?;
-        let model = ShaftModel::from_matrices(
-            matrix_from(&t, "m")?,
-            matrix_from(&t, "k")?,
-            matrix_from(&t, "c")?,
-            matrix_from(&t, "g")?,
-        )
-        .map_err(|e| to_py(e.prefixed("matrices")))?;
-        check_unbalances(&unbalances, model.node_count()).map_err(to_py)?;
-        return Ok((model, unbalances));
     }
-    let default_material = match top.get_opt("material")? {
-        Some(m) => material_from(&Section::new(&m, "material")?)?,
-        None => Material::steel(),
+    let unbalances: Vec<Unbalance> = match top.get_opt("unbalances")? {
+        Some(u) => from_table(&u, "unbalances", "unbalances")?,
+        None => Vec::new(),
     };
-    let elements = top
-        .list("elements")?
-        .iter()
-        .map(|e| {
-            e.check_keys(&[
-                "length_m",
-                "outer_diameter_m",
-                "inner_diameter_m",
-                "material",
-            ])?;
-            let material = match e.get_opt("material")? {
-                Some(m) => material_from(&Section::new(&m, &e.field("material"))?)?,
-                None => default_material,
-            };
-            Ok(ShaftElement {
-                length_m: e.f64("length_m")?,
-                outer_diameter_m: e.f64("outer_diameter_m")?,
-                inner_diameter_m: e.f64_or("inner_diameter_m", 0.0)?,
-                material,
-            })
-        })
-        .collect::<PyResult<Vec<_>>>()?;
-    let discs = top
-        .list("discs")?
-        .iter()
-        .map(|d| {
-            d.check_keys(&[
-                "node",
-                "mass_kg",
-                "polar_inertia_kg_m2",
-                "diametral_inertia_kg_m2",
-            ])?;
-            Ok(Disc {
-                node: d.node()?,
-                mass_kg: d.f64("mass_kg")?,
-                polar_inertia_kg_m2: d.f64_or("polar_inertia_kg_m2", 0.0)?,
-                diametral_inertia_kg_m2: d.f64_or("diametral_inertia_kg_m2", 0.0)?,
-            })
-        })
-        .collect::<PyResult<Vec<_>>>()?;
-    const BEARING_KEYS: [&str; 9] = [
-        "node",
-        "k_yy_n_per_m",
-        "k_yz_n_per_m",
-        "k_zy_n_per_m",
-        "k_zz_n_per_m",
-        "c_yy_n_s_per_m",
-        "c_yz_n_s_per_m",
-        "c_zy_n_s_per_m",
-        "c_zz_n_s_per_m",
-    ];
-    let bearings = top
-        .list("bearings")?
-        .iter()
-        .map(|b| {
-            b.check_keys(&BEARING_KEYS)?;
-            Ok(Bearing {
-                node: b.node()?,
-                k_yy_n_per_m: b.f64("k_yy_n_per_m")?,
-                k_zz_n_per_m: b.f64("k_zz_n_per_m")?,
-                k_yz_n_per_m: b.f64_or("k_yz_n_per_m", 0.0)?,
-                k_zy_n_per_m: b.f64_or("k_zy_n_per_m", 0.0)?,
-                c_yy_n_s_per_m: b.f64_or("c_yy_n_s_per_m", 0.0)?,
-                c_zz_n_s_per_m: b.f64_or("c_zz_n_s_per_m", 0.0)?,
-                c_yz_n_s_per_m: b.f64_or("c_yz_n_s_per_m", 0.0)?,
-                c_zy_n_s_per_m: b.f64_or("c_zy_n_s_per_m", 0.0)?,
-            })
-        })
-        .collect::<PyResult<Vec<_>>>()?;
-    let layout = mrsfd_core::rotor::RotorLayout {
-        elements,
-        discs,
-        bearings,
-        unbalances: unbalances.clone(),
-    };
-    Ok((ShaftModel::new(layout).map_err(to_py)?, unbalances))
+    let t = Section::new(&m, "matrices")?;
+    t.check_keys(&["m", "k", "c", "g"])?;
+    let model = ShaftModel::from_matrices(
+        matrix_from(&t, "m")?,
+        matrix_from(&t, "k")?,
+        matrix_from(&t, "c")?,
+        matrix_from(&t, "g")?,
+    )
+    .map_err(|e| to_py(e.prefixed("matrices")))?;
+    check_unbalances(&unbalances, model.node_count()).map_err(to_py)?;
+    Ok((model, unbalances))
 }
 
 fn top_keys(top: &Section<'_>) -> PyResult<()> {
