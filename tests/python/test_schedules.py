@@ -9,6 +9,7 @@ import pickle
 import mrsfd
 import numpy as np
 import pytest
+from mrsfd import _core
 from mrsfd.schedules import (
     ConstantCurrent,
     ConstantSpeed,
@@ -155,3 +156,59 @@ def test_replace_validates_again():
     assert ramp.replace(start_s=10.4).start_s == 10.4
     with pytest.raises(mrsfd.InvalidInputError):
         ramp.replace(duration_s=math.nan)
+
+
+@pytest.mark.parametrize(
+    ("call", "table", "match"),
+    [
+        (
+            _core.validate_speed,
+            {"kind": "constant", "speed_rad_s": "150"},
+            r"speed\.speed_rad_s: '150' \(allowed: a number\)",
+        ),
+        (
+            _core.validate_speed,
+            {"speed_rad_s": "150", "kind": "constant"},
+            r"speed\.speed_rad_s: '150'",
+        ),
+        (
+            _core.validate_speed,
+            {"kind": "sine"},
+            r'speed\.kind: "sine" \(allowed: one of "constant"',
+        ),
+        (_core.validate_speed, {"speed_rad_s": 1.0}, r"speed\.kind: missing \(required\)"),
+        (
+            _core.validate_current,
+            {"kind": "table", "time_s": [0.0, "a"], "current_a": [1.0, 0.0]},
+            r"current\.time_s\[1\]: 'a' \(allowed: a number\)",
+        ),
+        (
+            _core.validate_current,
+            {"kind": "constant", "current": 1.0},
+            r"current\.current: unknown key \(allowed: kind, current_a\)",
+        ),
+        (
+            _core.validate_current,
+            {"kind": "linear_ramp", "from_a": 1.0, "start_s": 1.0, "duration_s": 1.0},
+            r"current\.to_a: missing \(required\)",
+        ),
+        (
+            _core.validate_current,
+            {
+                "kind": "feedback",
+                "measured": "shaft",
+                "high_a": 1.0,
+                "low_a": 0.0,
+                "switch_down_above_m": 3e-4,
+                "switch_up_below_m": 1e-4,
+                "ramp_s": 0.0,
+                "sample_period_s": 1e-3,
+            },
+            r'current\.measured: "shaft" \(allowed: one of "disc", "journal"\)',
+        ),
+    ],
+)
+def test_the_core_names_the_field_of_a_raw_dict(call, table, match):
+    """The binding's serde reading (crates/mrsfd-py/src/table.rs) keeps the field's path."""
+    with pytest.raises(mrsfd.InvalidInputError, match=match):
+        call(table)
