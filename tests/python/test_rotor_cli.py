@@ -1,5 +1,6 @@
-"""The general rotor from the command line (``mrsfd rotor``), its frequency response, and the
-two-disc overhung example (examples/overhung_rotor.py, docs/rotors.md §6)."""
+"""The general rotor from the command line (``mrsfd rotor``), its frequency response, its
+phase-independent procedure, and the two-disc overhung example (examples/overhung_rotor.py,
+docs/rotors.md §6)."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from mrsfd.general import (
     DamperStation,
     RotorModel,
     RotorRunOptions,
+    phase_independent_rotor,
     simulate_rotor,
     steady_response_rotor,
 )
@@ -133,3 +135,21 @@ def test_the_overhung_example_runs_and_its_drop_beats_the_constants(tmp_path):
     assert best["R_um"] == pytest.approx(out["optimized"]["R_um"], rel=1e-9)
     assert json.loads((tmp_path / "out.json").read_text())["optimized"]["T_s"] > 0.0
     assert isinstance(mrsfd.Model.article(), mrsfd.Model)
+
+
+def test_phase_independent_triggers_give_the_reference_peak(small):
+    """Triggered on the node's position and the speed, another phase's run is the reference
+    run shifted in time (same R within 0.01 μm); the same drop at the same time is not."""
+    result = phase_independent_rotor(
+        small,
+        speed=CosineRamp(150.0, 250.0, 0.2, 1.0),
+        reference_psi_deg=0.0,
+        check_psi_deg=120.0,
+        options=RotorRunOptions(t_end_s=1.4),
+        accuracy=0.05,
+    )
+    print(result.to_json_dict())
+    assert result.passage_miss_um < 0.01
+    assert abs(result.check_R_um - result.reference_R_um) < 0.01
+    assert abs(result.untriggered_R_um - result.reference_R_um) > 0.5
+    assert result.check_start_time_s != pytest.approx(0.2)

@@ -6,6 +6,7 @@ from a ``ShaftRotor``, TOML or ROSS), its run-up (``simulate_rotor``, also reach
 - ``rotor.py``: the model, its dict and TOML forms, ROSS import, the linear verbs.
 - ``run.py``: the run-up options, the run-up and its result (the response at any node).
 - ``optimize.py``: the evolution search on R(T, ΔT) over parallel run-ups.
+- ``phase.py``: the phase-independent procedure (triggers on position and speed).
 - ``response.py``: the nonlinear frequency response (settled orbits at constant speeds).
 - ``plotting.py``: the figures of a run.
 """
@@ -13,18 +14,21 @@ from a ``ShaftRotor``, TOML or ROSS), its run-up (``simulate_rotor``, also reach
 from __future__ import annotations
 
 from mrsfd.general.optimize import optimize_rotor
+from mrsfd.general.phase import RotorPhaseIndependentResult, phase_independent_rotor
 from mrsfd.general.response import steady_response_rotor
 from mrsfd.general.rotor import DamperStation, RotorModel, load_rotor_model, loads_rotor_model
 from mrsfd.general.run import RotorRunOptions, RotorRunResult, simulate_rotor
 
 __all__ = [
     "DamperStation",
+    "RotorPhaseIndependentResult",
     "RotorModel",
     "RotorRunOptions",
     "RotorRunResult",
     "load_rotor_model",
     "loads_rotor_model",
     "optimize_rotor",
+    "phase_independent_rotor",
     "simulate_rotor",
     "steady_response_rotor",
 ]
