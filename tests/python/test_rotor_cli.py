@@ -20,6 +20,7 @@ from mrsfd.general import (
     phase_independent_rotor,
     simulate_rotor,
     steady_response_rotor,
+    sweep_rotor,
 )
 from mrsfd.schedules import ConstantCurrent, ConstantSpeed, CosineRamp, LinearCurrentRamp
 
@@ -153,3 +154,33 @@ def test_phase_independent_triggers_give_the_reference_peak(small):
     assert abs(result.check_R_um - result.reference_R_um) < 0.01
     assert abs(result.untriggered_R_um - result.reference_R_um) > 0.5
     assert result.check_start_time_s != pytest.approx(0.2)
+
+
+def test_sweep_rows_are_their_runs(capsys, small, small_toml, tmp_path):
+    """Each row of a rotor sweep is the run of its point (started, as the sweep does, at the
+    design's earliest T on the settled orbit of its phase); the command writes the same rows;
+    a parameter a rotor sweep does not take is named."""
+    speed = CosineRamp(150.0, 250.0, 0.2, 1.0)
+    options = RotorRunOptions(t_end_s=1.4)
+    rows = sweep_rotor(
+        small, {"T": "0.3:0.5:2", "dT": "0.6", "psi": "0,120"}, speed=speed, options=options
+    )
+    assert list(rows.status) == [0, 0, 0, 0]
+    assert list(rows.columns[:4]) == ["point", "T", "dT", "psi"]
+    last = rows.iloc[-1]
+    run = simulate_rotor(
+        small,
+        speed=speed,
+        current=LinearCurrentRamp.drop(float(last["T"]), 0.6),
+        options=options.replace(start_time_s=0.2, unbalance_phase_deg=120.0, record=False),
+    )
+    assert last["R_um"] == pytest.approx(run.R_um, rel=1e-9)
+    out = tmp_path / "rows.csv"
+    argv = ["rotor", "sweep", str(small_toml), "--speed", "150,250,0.2,1", "--t-end", "1.4"]
+    argv += ["--param", "T=0.3:0.5:2", "--param", "dT=0.6", "--param", "psi=0,120"]
+    done = _json(capsys, [*argv, "--out", str(out), "--json"])
+    assert done["points"] == 4 and done["ok"] == 4
+    assert done["best"][0]["R_um"] == pytest.approx(rows.R_um.min(), rel=1e-12)
+    assert out.read_text().count("\n") == 5
+    with pytest.raises(mrsfd.InvalidInputError, match="T, dT and psi"):
+        sweep_rotor(small, {"damper.clearance_m": "1e-3"}, speed=speed, options=options)

@@ -7,6 +7,7 @@ from a ``ShaftRotor``, TOML or ROSS), its run-up (``simulate_rotor``, also reach
 - ``run.py``: the run-up options, the run-up and its result (the response at any node).
 - ``optimize.py``: the evolution search on R(T, ΔT) over parallel run-ups.
 - ``phase.py``: the phase-independent procedure (triggers on position and speed).
+- ``sweep.py``: R over a design of the drop and the phase, in parallel chunks.
 - ``response.py``: the nonlinear frequency response (settled orbits at constant speeds).
 - ``plotting.py``: the figures of a run.
 """
@@ -18,6 +19,7 @@ from mrsfd.general.phase import RotorPhaseIndependentResult, phase_independent_r
 from mrsfd.general.response import steady_response_rotor
 from mrsfd.general.rotor import DamperStation, RotorModel, load_rotor_model, loads_rotor_model
 from mrsfd.general.run import RotorRunOptions, RotorRunResult, simulate_rotor
+from mrsfd.general.sweep import sweep_rotor
 
 __all__ = [
     "DamperStation",
@@ -31,4 +33,5 @@ __all__ = [
     "phase_independent_rotor",
     "simulate_rotor",
     "steady_response_rotor",
+    "sweep_rotor",
 ]

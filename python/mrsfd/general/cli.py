@@ -5,6 +5,7 @@
     mrsfd rotor simulate ROTOR.toml --drop-start 10.5 --drop-duration 0.6 --json
     mrsfd rotor optimize ROTOR.toml --speed 150,450,10.2,1 --json
     mrsfd rotor response ROTOR.toml --speeds 100:500:41 --current 0
+    mrsfd rotor sweep ROTOR.toml --param T=10.3:11.1:9 --param dT=0.2:1.0:5 --out rows.parquet
 
 Speeds are cosine ramps FROM,TO,START,DURATION (rad/s, rad/s, s, s; default the article's
 150,250,10.2,1). Runs start on the settled orbit at the ramp's start unless ``--from-rest``.
@@ -92,6 +93,64 @@ def add_rotor_command(commands: Any, finite_float: Any, positive_int: Any) -> No
     resp.add_argument("--current", type=finite_float, metavar="AMPS", help="held current (1)")
     resp.add_argument("--csv", metavar="FILE", help="write the table as CSV")
     resp.set_defaults(run=_response)
+
+    _add_sweep(verbs, common)
+
+
+def _add_sweep(verbs: Any, common: Any) -> None:
+    sweep = verbs.add_parser("sweep", help="R over a design of T, dT, psi (docs/sweeps.md)")
+    common(sweep)
+    sweep.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUES",
+        help="T, dT or psi as START:STOP:N, V1,V2 or LO:HI (repeatable)",
+    )
+    sweep.add_argument("--design", choices=("grid", "random", "lhs"), default="grid")
+    sweep.add_argument("--samples", type=int, metavar="N", help="points of a random/lhs design")
+    sweep.add_argument("--seed", type=int, metavar="N", help="seed of a random/lhs design")
+    sweep.add_argument("--out", metavar="FILE", help="write the rows (.parquet or .csv)")
+    sweep.set_defaults(run=_sweep)
+
+
+def _sweep(args: argparse.Namespace) -> None:
+    from mrsfd.cli import UsageError
+    from mrsfd.general import sweep_rotor
+
+    params: dict[str, str] = {}
+    for item in args.param:
+        name, sep, values = item.partition("=")
+        if not sep or not name.strip():
+            raise UsageError(f"--param {item!r}: write NAME=VALUES (e.g. T=10.3:11.1:9)")
+        params[name.strip()] = values.strip()
+    if not params:
+        raise UsageError("give at least one --param NAME=VALUES")
+    rows = sweep_rotor(
+        _model(args),
+        params,
+        speed=_speed(args),
+        options=_options(args),
+        design=args.design,
+        samples=args.samples,
+        seed=args.seed,
+    )
+    if args.out:
+        if args.out.endswith(".csv"):
+            rows.to_csv(args.out, index=False)
+        else:
+            rows.to_parquet(args.out, index=False)
+    ok = rows[rows.status == 0]
+    best = ok.nsmallest(1, "R_um")
+    if args.json:
+        out = {"points": len(rows), "ok": len(ok), "best": best.to_dict(orient="records")}
+        print(json.dumps(out))
+    elif len(best):
+        b = best.iloc[0]
+        shown = ", ".join(f"{n} = {b[n]:g}" for n in params if n in b)
+        print(f"{len(ok)} of {len(rows)} points ran; smallest R = {b['R_um']:.3f} μm at {shown}")
+    else:
+        print(f"0 of {len(rows)} points ran")
 
 
 def _model(args: argparse.Namespace) -> Any:
