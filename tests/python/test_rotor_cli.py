@@ -1,6 +1,6 @@
 """The general rotor from the command line (``mrsfd rotor``), its frequency response, its
-phase-independent procedure, and the two-disc overhung example (examples/overhung_rotor.py,
-docs/rotors.md §6)."""
+phase-independent procedure, its sweeps and schedule design, and the two-disc overhung example
+(examples/overhung_rotor.py, docs/rotors.md §6)."""
 
 from __future__ import annotations
 
@@ -17,6 +17,7 @@ from mrsfd.general import (
     DamperStation,
     RotorModel,
     RotorRunOptions,
+    design_rotor,
     phase_independent_rotor,
     simulate_rotor,
     steady_response_rotor,
@@ -184,3 +185,30 @@ def test_sweep_rows_are_their_runs(capsys, small, small_toml, tmp_path):
     assert out.read_text().count("\n") == 5
     with pytest.raises(mrsfd.InvalidInputError, match="T, dT and psi"):
         sweep_rotor(small, {"damper.clearance_m": "1e-3"}, speed=speed, options=options)
+
+
+def test_design_on_the_rotor_is_the_worst_phase_of_its_runs(small):
+    """The design objective on the general rotor: the best candidate's value is the worst of
+    its phases' R (each a run from the shared settled start), and better than its start; a
+    feedback family is refused by name."""
+    speed = CosineRamp(150.0, 250.0, 0.2, 1.0)
+    options = RotorRunOptions(t_end_s=1.4)
+    result = design_rotor(
+        small,
+        "linear",
+        speed=speed,
+        psi_deg=(0.0, 120.0),
+        method="cma",
+        max_evaluations=16,
+        options=options,
+    )
+    history = result.history
+    first = history.iloc[0]["value"]
+    assert result.value_um <= first
+    assert result.value_um == pytest.approx(history["value"].min())
+    best = history.loc[history["value"].idxmin()]
+    worst = max(best["R_um[psi=0]"], best["R_um[psi=120]"])
+    assert result.value_um == pytest.approx(worst, rel=1e-12)
+    assert result.check.R_um == pytest.approx(best["R_um[psi=0]"], rel=1e-9)
+    with pytest.raises(mrsfd.InvalidInputError, match="family"):
+        design_rotor(small, "feedback", speed=speed)

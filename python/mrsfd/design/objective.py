@@ -239,10 +239,9 @@ class DesignObjective:
                 self._cache[key] = math.inf
         if not todo:
             return values
-        configs = [c for s in schedules for c in self.configs(s)]
         self.batches += 1
         try:
-            table = run_batch(configs, run_to_end=self.run_to_end)
+            table = self._run_batch(schedules)
         except Interrupted as exc:
             partial = getattr(exc, "partial", None)
             if isinstance(partial, pd.DataFrame):  # keep the candidates whose runs all ended
@@ -260,6 +259,13 @@ class DesignObjective:
                 )
             )
         return values
+
+    def _run_batch(self, schedules: list[CurrentSchedule]) -> pd.DataFrame:
+        """Every schedule on every case, one table row per run in that order (the columns of
+        ``run_batch``: status, status_name, R_um, R_run_um, coil_energy_a2s, error). Another
+        rotor model overrides this (``mrsfd.general.design``)."""
+        configs = [c for s in schedules for c in self.configs(s)]
+        return run_batch(configs, run_to_end=self.run_to_end)
 
     def _inside(self, x: np.ndarray) -> bool:
         f = self.family
