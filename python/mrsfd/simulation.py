@@ -161,12 +161,24 @@ _OPTIONAL = (
 )
 
 
+class _ArticlePhase(float):
+    """240.0, the article's ψ, as ``simulate``'s default: a float of its own type, so that an
+    explicit ``unbalance_phase_deg=240.0`` given with a RotorModel (whose phase is 0 unless its
+    options say) is refused rather than taken for "not given"."""
+
+    def __repr__(self) -> str:
+        return "240.0"
+
+
+_ARTICLE_PHASE = _ArticlePhase(240.0)
+
+
 def simulate(
     model: Model | RotorModel | None = None,
     *,
     speed: SpeedSchedule | None = None,
     current: CurrentSchedule | None = None,
-    unbalance_phase_deg: float = 240.0,
+    unbalance_phase_deg: float = _ARTICLE_PHASE,
     t_end_s: float = 13.0,
     initial: Initial | str = Initial.PERIODIC,
     start_time_s: float | None = None,
@@ -234,7 +246,15 @@ def simulate(
 
         if isinstance(model, RotorModel):
             given = {k: v for k, v in locals().items() if k in _JEFFCOTT_DEFAULTS}
-            changed = [k for k, v in given.items() if v != _JEFFCOTT_DEFAULTS[k]]
+            changed = [
+                k
+                for k, v in given.items()
+                if (
+                    type(v) is not _ArticlePhase
+                    if k == "unbalance_phase_deg"
+                    else v != _JEFFCOTT_DEFAULTS[k]
+                )
+            ]
             if changed:
                 raise InvalidInputError(
                     f"simulate(RotorModel): give {', '.join(changed)} in "
@@ -250,7 +270,7 @@ def simulate(
     _of_type("speed", speed, SpeedSchedule)
     _of_type("current", current, CurrentSchedule)
     options = SimulationOptions(
-        unbalance_phase_deg=unbalance_phase_deg,
+        unbalance_phase_deg=float(unbalance_phase_deg),
         t_end_s=t_end_s,
         initial=initial,  # type: ignore[arg-type]
         start_time_s=start_time_s,

@@ -303,12 +303,13 @@ def test_optimizer_improves_on_one_ampere(rotor, at_one_ampere):
     assert best.termination == "converged"
     assert best.R_um < at_one_ampere.R_um - 20.0
     assert len(best.history) == best.evaluations
-    # The search starts every candidate at the box's earliest T (here 0 s) on one settled orbit.
+    # The search starts every candidate at the box's earliest T (t0 − ta = −0.8 s) on one
+    # settled orbit.
     check = simulate_rotor(
         rotor,
         speed=SPEED,
         current=LinearCurrentRamp.drop(best.T_s, best.dT_s),
-        options=OPTIONS.replace(start_time_s=0.0),
+        options=OPTIONS.replace(start_time_s=SPEED.start_s - SPEED.duration_s),
     )
     assert check.R_um == pytest.approx(best.R_um, rel=1e-9)
 

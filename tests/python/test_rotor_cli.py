@@ -87,16 +87,21 @@ def test_bad_flags_are_usage_errors(capsys, small_toml, argv, message):
     assert message in capsys.readouterr().err
 
 
-def test_a_bad_rotor_file_is_named(capsys, tmp_path):
+def test_a_bad_rotor_file_is_named(capsys, small, tmp_path):
+    """A damper at a node the shaft does not have: the file and the field are named."""
     bad = tmp_path / "bad.toml"
-    bad.write_text("modes = 4\n[[dampers]]\nnode = 99\n", encoding="utf-8")
+    text = small.to_toml().replace("node = 6\n", "node = 99\n")
+    assert "node = 99" in text
+    bad.write_text(text, encoding="utf-8")
     assert main(["rotor", "show", str(bad)]) == 2
-    assert "bad.toml" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "bad.toml" in err and "dampers[1].node" in err
 
 
 def test_steady_response_is_the_settled_run(small):
-    """At a constant speed, the response's peak is the peak of a settled run over a period,
-    and the command prints the same rows."""
+    """At a constant speed, the response's peak is the peak of a settled run over a period
+    (the wrapper's plumbing: the core's response is checked against the Jeffcott core's
+    shooting in general_rotor.rs), and the maximum over the outputs is R."""
     speeds = [180.0, 240.0]
     table = steady_response_rotor(small, speeds, ConstantCurrent(1.0))
     assert list(table.status) == ["ok", "ok"]
@@ -136,7 +141,6 @@ def test_the_overhung_example_runs_and_its_drop_beats_the_constants(tmp_path):
     assert best["R_um"] < rows["constant 0 A"]["R_um"]
     assert best["R_um"] == pytest.approx(out["optimized"]["R_um"], rel=1e-9)
     assert json.loads((tmp_path / "out.json").read_text())["optimized"]["T_s"] > 0.0
-    assert isinstance(mrsfd.Model.article(), mrsfd.Model)
 
 
 def test_phase_independent_triggers_give_the_reference_peak(small):

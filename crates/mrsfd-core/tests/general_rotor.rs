@@ -3,6 +3,7 @@
 //! Craig–Bampton convergence of R on a two-disc overhung rotor, and named bad input.
 //! The tables print with `-- --nocapture`.
 
+use mrsfd_core::film::FilmQuadrature;
 use mrsfd_core::general::*;
 use mrsfd_core::response::{frequency_response, Direction, ResponseOptions};
 use mrsfd_core::rotor::{
@@ -937,5 +938,124 @@ fn a_lightly_damped_rotor_settles_by_newton() {
         t.elapsed().as_secs_f64() * 1e3,
         settled.max_radial_run.value * 1e6
     );
+    // Newton stops at a step below 1e-7 (scaled); the change over a period at these
+    // tolerances is a few times that (measured 2.7e-7).
     assert!(change < 1e-6, "{change}");
+}
+
+/// The analytic Jacobian (§16.3, §16.6: the implicit function theorem at the massless
+/// journals, the chain rule of the massive rows) against central differences of the
+/// right-hand side, on the Jeffcott rotor (massless journal, H) and on the reduced overhung
+/// rotor with a skew G coupling its journals, each at a moving state of a run.
+#[test]
+fn the_jacobian_is_the_derivative_of_the_right_hand_side() {
+    use mrsfd_core::dynamics::Counters;
+    use mrsfd_core::schedule::Rotation;
+    let mut overhung = overhung_general(Some(6));
+    // A gyroscopic coupling between the two journals' translations and a disc.
+    for (i, j, v) in [(0, 5, 3.0), (1, 4, -2.0), (2, 3, 1.5)] {
+        overhung.matrices.gyroscopic[(i, j)] += v;
+        overhung.matrices.gyroscopic[(j, i)] -= v;
+    }
+    let rotors = [
+        (
+            "Jeffcott, massless journal",
+            jeffcott_general(0.0, FilmModel::Biviscous),
+        ),
+        ("overhung, 6 modes, skew G", overhung),
+    ];
+    for (name, rotor) in rotors {
+        let run = run_up(
+            &rotor,
+            &article_speed(),
+            &CurrentSchedule::Constant { current_a: 0.3 },
+            &RunUpOptions {
+                start_time_s: 10.0,
+                t_end_s: 10.5,
+                ..RunUpOptions::default()
+            },
+        )
+        .unwrap();
+        let eq = Equations::new(&rotor, FilmQuadrature::default()).unwrap();
+        let x: Vec<f64> = run.final_state.iter().copied().collect();
+        let rotation = Rotation {
+            angle: 1.3,
+            speed: 210.0,
+            acceleration: 40.0,
+        };
+        let current = |_: usize| 0.3;
+        let counters = Counters::default();
+        let jac = eq.jacobian(&x, rotation, current, &counters).unwrap();
+        let ns = x.len();
+        let mut worst: f64 = 0.0;
+        for k in 0..ns {
+            let h = 1e-6 * x[k].abs().max(if k < eq.dof_count() { 1e-6 } else { 1e-4 });
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[k] += h;
+            xm[k] -= h;
+            let (mut fp, mut fm) = (vec![0.0; ns], vec![0.0; ns]);
+            eq.derivative(&xp, rotation, current, &mut fp, &counters)
+                .unwrap();
+            eq.derivative(&xm, rotation, current, &mut fm, &counters)
+                .unwrap();
+            let column: Vec<f64> = (0..ns).map(|i| (fp[i] - fm[i]) / (2.0 * h)).collect();
+            let size = column
+                .iter()
+                .chain(jac.column(k).iter())
+                .fold(0.0f64, |a, v| a.max(v.abs()));
+            for i in 0..ns {
+                worst = worst.max((jac[(i, k)] - column[i]).abs() / size.max(1e-300));
+            }
+        }
+        println!("{name}: largest column-relative difference {worst:.2e} over {ns} columns");
+        // The film Jacobian is itself accurate to ~3e-3 (dynamics.rs, FILM_JACOBIAN_ERROR).
+        assert!(worst < 5e-3, "{name}: {worst:e}");
+    }
+}
+
+/// Bad input around massless journals (§16.6), each named.
+#[test]
+fn bad_massless_journals_are_named() {
+    let speed = article_speed();
+    let current = CurrentSchedule::Constant { current_a: 1.0 };
+    let options = RunUpOptions {
+        start_time_s: 10.0,
+        t_end_s: 10.01,
+        ..RunUpOptions::default()
+    };
+    type Edit = Box<dyn Fn(&mut GeneralRotor)>;
+    let cases: Vec<(&str, Edit)> = vec![
+        // Half on the massless journal: it would enter no equation.
+        (
+            "unbalances[0].at",
+            Box::new(|r| r.unbalances[0].at = Station::new(2, 1)),
+        ),
+        // The journal's coordinates swapped: another station sharing them.
+        (
+            "dampers",
+            Box::new(|r| r.dampers[1].journal = Station::new(3, 2)),
+        ),
+        // No film and no damping of its own: its velocity follows from nothing.
+        (
+            "matrices.damping[2][2]",
+            Box::new(|r| {
+                for d in &mut r.dampers {
+                    d.damper.film_model = FilmModel::NoFilm;
+                }
+                for i in 0..4 {
+                    for j in [2, 3] {
+                        r.matrices.damping[(i, j)] = 0.0;
+                        r.matrices.damping[(j, i)] = 0.0;
+                    }
+                }
+            }),
+        ),
+    ];
+    for (field, edit) in &cases {
+        let mut rotor = jeffcott_general(0.0, FilmModel::Biviscous);
+        edit(&mut rotor);
+        let named = field_of(run_up(&rotor, &speed, &current, &options));
+        println!("{field:28} {named}");
+        assert_eq!(&named, field);
+    }
 }

@@ -11,7 +11,7 @@ import time
 from typing import Any
 
 from mrsfd import _core
-from mrsfd.errors import Interrupted, SolverError, _as_float, _as_pair, _of_type
+from mrsfd.errors import Interrupted, SolverError, _as_float, _as_pair, _invalid, _of_type
 from mrsfd.general.rotor import RotorModel
 from mrsfd.general.run import RotorRunOptions, _output_index
 from mrsfd.optimization import OptimizationResult, _box, _count, _history_frame, _iterations_frame
@@ -72,7 +72,16 @@ def optimize_rotor(
         # Every candidate starts at the earliest T of the box, on one settled orbit under the
         # ramp's first current, solved once (multi-dof.md §16.7): the same start for all, and
         # one settling instead of one per population.
-        opts["start_time_s"] = max(0.0, min(box[0][0], opts["start_time_s"]))
+        opts["start_time_s"] = min(box[0][0], opts["start_time_s"])
+    elif box[0][0] < opts["start_time_s"]:
+        # A drop before the given start would not be under the shared start's current.
+        t_start = opts["start_time_s"]
+        if box[1][0] <= t_start:
+            raise _invalid(
+                "bounds", bounds, f"T reaching beyond options.start_time_s = {t_start} s"
+            )
+        box = ((t_start, box[0][1]), box[1])
+        start = (max(start[0], t_start), start[1])
     if opts.get("initial") == "settled":
         held = {"kind": "constant", "current_a": ramp[0]}
         t0 = opts["start_time_s"]

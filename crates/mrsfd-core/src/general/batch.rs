@@ -35,11 +35,18 @@ pub fn run_up_batch(
     };
     // The settled starts, one per distinct (phase, currents at the start).
     let mut starts: HashMap<Vec<u64>, Option<Result<Vec<f64>>>> = HashMap::new();
+    // Only cases whose schedules are valid get a key (compiling an invalid one could panic);
+    // the others fail in their own run with their own error.
+    let settled = options.initial == GeneralInitial::Settled && speed.validate().is_ok();
     let keys: Vec<Option<Vec<u64>>> = cases
         .iter()
         .map(|case| {
-            (options.initial == GeneralInitial::Settled)
-                .then(|| start_key(rotor, speed, case, options.start_time_s))
+            let valid = case.current.validate().is_ok()
+                && rotor
+                    .dampers
+                    .iter()
+                    .all(|d| d.current.as_ref().is_none_or(|c| c.validate().is_ok()));
+            (settled && valid).then(|| start_key(rotor, speed, case, options.start_time_s))
         })
         .collect();
     for key in keys.iter().flatten() {

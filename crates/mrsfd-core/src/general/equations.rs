@@ -329,10 +329,11 @@ impl Equations {
             let r = a * Vector2::new(w[0], w[1]) - Vector2::new(f.force[0], f.force[1]) - b;
             Ok((r, f))
         };
-        let scale = b.amax() / a.amax().max(f64::MIN_POSITIVE);
         let mut w = guess;
         let (mut r, mut f) = residual(w)?;
+        let mut iterations = 0;
         for _ in 0..60 {
+            iterations += 1;
             counters.newton.set(counters.newton.get() + 1);
             let jac = a - Matrix2::new(
                 f.jacobian[0][0],
@@ -344,6 +345,9 @@ impl Equations {
                 break;
             };
             let d = -(inverse * r);
+            // The velocity scale |b| / |J| of the whole Jacobian (films included): with A
+            // alone (zero when only the films damp the journal) the floor was infinite.
+            let scale = b.amax() / jac.amax().max(f64::MIN_POSITIVE);
             let tol = (self.tolerance.relative * w[0].abs().max(w[1].abs()))
                 .max(self.tolerance.per_speed * rotation.speed.abs())
                 + 1e-12 * scale
@@ -365,7 +369,7 @@ impl Equations {
         }
         Err(MrsfdError::JournalVelocity {
             time_s: f64::NAN,
-            iterations: 60,
+            iterations,
             residual: r.norm(),
         })
     }

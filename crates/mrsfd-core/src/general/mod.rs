@@ -3,9 +3,10 @@
 //! any of its translations, each with its own geometry, oil and current schedule, integrated
 //! through a run-up (docs/theory/multi-dof.md §16).
 //!
-//! The journals carry the mass the structural model gives them (M positive definite), so the
-//! state is (p, ṗ) and the film forces are explicit functions of it; the massless journal of
-//! the Jeffcott core (`dynamics.rs`) is the limit of a vanishing journal mass.
+//! A journal carries the mass the structural model gives it (its velocity a state) or none
+//! (rows and columns of M zero: its velocity solved from its equations inside every right-hand
+//! side, as the Jeffcott core's, §16.6); the state is (p, v_m), v_m the velocities of the
+//! coordinates that carry mass.
 //!
 //! - `model.rs`: the rotor (structure, stations, dampers, unbalances, gravity), validated.
 //! - `equations.rs`: the first-order equations, their analytic Jacobian, the static state.

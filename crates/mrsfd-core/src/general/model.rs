@@ -209,8 +209,38 @@ impl GeneralRotor {
                  massless journals (whose rows and columns are zero)",
             ));
         }
-        // Two massless journals coupled through their velocities would need one joint solve.
+        // Massless journals are disjoint stations (two dampers on one journal share it).
         let journals = self.massless_journals();
+        for (a, ja) in journals.iter().enumerate() {
+            for jb in &journals[a + 1..] {
+                if [ja.y, ja.z].iter().any(|i| [jb.y, jb.z].contains(i)) {
+                    return Err(MrsfdError::invalid(
+                        "dampers",
+                        format!(
+                            "massless journals ({}, {}) and ({}, {})",
+                            ja.y, ja.z, jb.y, jb.z
+                        ),
+                        "massless journal stations that are identical or share no coordinate",
+                    ));
+                }
+            }
+            // Its velocity must follow from its equations: a film, or damping of its own.
+            let has_film = self
+                .dampers
+                .iter()
+                .any(|d| d.journal == *ja && d.damper.film_model != FilmModel::NoFilm);
+            let c = &m.damping;
+            let det = c[(ja.y, ja.y)] * c[(ja.z, ja.z)] - c[(ja.y, ja.z)] * c[(ja.z, ja.y)];
+            if !has_film && det.abs() <= 1e-12 * c.amax().powi(2) {
+                return Err(MrsfdError::invalid(
+                    &format!("matrices.damping[{}][{}]", ja.y, ja.y),
+                    c[(ja.y, ja.y)],
+                    "a regular damping block at a massless journal with no film (its velocity \
+                     follows from its equations only through damping)",
+                ));
+            }
+        }
+        // Two massless journals coupled through their velocities would need one joint solve.
         for (a, ja) in journals.iter().enumerate() {
             for jb in &journals[a + 1..] {
                 for (name, mat) in [("damping", &m.damping), ("gyroscopic", &m.gyroscopic)] {
@@ -274,6 +304,17 @@ impl GeneralRotor {
         for (i, u) in self.unbalances.iter().enumerate() {
             let field = format!("unbalances[{i}]");
             u.at.validate(&format!("{field}.at"), n)?;
+            // Loads on massive coordinates accelerate them; on a massless journal they enter
+            // its equations, as a whole station.
+            let (y, z) = (massless.contains(&u.at.y), massless.contains(&u.at.z));
+            if (y || z) && !journals.contains(&u.at) {
+                return Err(MrsfdError::invalid(
+                    &format!("{field}.at"),
+                    format!("({}, {})", u.at.y, u.at.z),
+                    "a station whose coordinates both carry mass, or a massless journal's own \
+                     station (y, z)",
+                ));
+            }
             within(
                 &format!("{field}.magnitude_kg_m"),
                 u.magnitude_kg_m,

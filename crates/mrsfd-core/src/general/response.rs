@@ -4,7 +4,7 @@
 
 use super::model::GeneralRotor;
 use super::run::{run_up, GeneralInitial, RunUpOptions};
-use crate::error::Result;
+use crate::error::{within, Result};
 use crate::schedule::{CurrentSchedule, SpeedSchedule};
 use crate::simulate::Extremum;
 use rayon::prelude::*;
@@ -30,7 +30,15 @@ pub fn steady_response(
 ) -> Vec<Result<SteadyOrbit>> {
     speeds_rad_s
         .par_iter()
-        .map(|&speed_rad_s| {
+        .enumerate()
+        .map(|(i, &speed_rad_s)| {
+            within(
+                &format!("speeds_rad_s[{i}]"),
+                speed_rad_s,
+                1e-3,
+                1e6,
+                "rad/s",
+            )?;
             let speed = SpeedSchedule::Constant { speed_rad_s };
             let period = 2.0 * std::f64::consts::PI / speed_rad_s.abs();
             let start = options.start_time_s;

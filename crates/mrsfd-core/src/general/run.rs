@@ -684,6 +684,7 @@ pub(crate) fn settled_state(
     // Periods of the flow: a well damped orbit settles here; the others come near it.
     let mut x = DVector::from_vec(eq.at_rest(eq.static_position()));
     let mut previous_change = f64::NAN;
+    let mut settled_periods = 0;
     let mut step = None;
     for _ in 0..settling.warm_up_periods {
         let (fx, h) = flow(&x, step, options.control)?;
@@ -692,10 +693,16 @@ pub(crate) fn settled_state(
         x = fx;
         let ratio = (change / previous_change).min(0.999);
         previous_change = change;
+        // Two periods in a row: one dip of two beating modes is not a settled orbit.
         if change == 0.0
             || (ratio.is_finite() && change * ratio / (1.0 - ratio) <= settling.tolerance)
         {
-            return Ok(x.iter().copied().collect());
+            settled_periods += 1;
+            if settled_periods == 2 || change == 0.0 {
+                return Ok(x.iter().copied().collect());
+            }
+        } else {
+            settled_periods = 0;
         }
     }
     // Newton on φ(x) − x (a lightly damped structure would take thousands of periods), with
@@ -736,36 +743,43 @@ pub(crate) fn settled_state(
                 speed_rad_s: omega,
                 reason: "singular shooting Jacobian (a Floquet multiplier at 1)".into(),
             })?;
-        // Damped: halve the step until the residual falls.
+        // A full step this small is the fixed point (Newton's error is its square).
+        if norm(&dx) <= settling.tolerance {
+            return Ok((&x + &dx).iter().copied().collect());
+        }
+        // Damped: halve the step until the residual falls; if it never does, the map is
+        // below its own noise or the orbit out of reach, and that is the error, not a start.
         let mut lambda = 1.0;
         loop {
             let trial = &x + &dx * lambda;
-            let attempt = flow(&trial, step, fine).map(|(f, h)| (trial, f, h));
-            let accepted = match attempt {
-                Ok((trial, f, h)) => {
+            match flow(&trial, step, fine) {
+                Ok((f, h)) => {
                     let r = &f - &trial;
-                    if norm(&r) < norm(&residual) || lambda < 1.0 / 32.0 {
+                    if norm(&r) < norm(&residual) {
                         (x, fx, residual, step) = (trial, f, r, Some(h));
-                        true
-                    } else {
-                        false
+                        break;
                     }
                 }
                 // A trial beyond the ring: a shorter step.
-                Err(MrsfdError::Contact { .. } | MrsfdError::JournalVelocity { .. })
-                    if lambda >= 1.0 / 32.0 =>
-                {
-                    false
-                }
+                Err(MrsfdError::Contact { .. } | MrsfdError::JournalVelocity { .. }) => {}
                 Err(e) => return Err(e),
-            };
-            if accepted {
-                break;
             }
             lambda *= 0.5;
-        }
-        if norm(&dx) * lambda <= settling.tolerance || norm(&residual) <= settling.tolerance {
-            return Ok(x.iter().copied().collect());
+            if lambda < 1.0 / 64.0 {
+                // At the map's noise floor: the state already repeats over a period within
+                // the tolerance, which is what the warm-up asks too.
+                if norm(&residual) <= settling.tolerance {
+                    return Ok(x.iter().copied().collect());
+                }
+                return Err(MrsfdError::PeriodicOrbit {
+                    speed_rad_s: omega,
+                    reason: format!(
+                        "Newton's step does not lower the residual {:.3e} (scaled) of the \
+                         period map",
+                        norm(&residual)
+                    ),
+                });
+            }
         }
     }
     Err(MrsfdError::PeriodicOrbit {
