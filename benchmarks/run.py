@@ -118,17 +118,19 @@ def points_of_one_phase(threads: int, repeats: int, points: int) -> dict:
     return python_in_subprocess(code, threads)
 
 
-def general_points_of_one_phase(threads: int, repeats: int, points: int) -> dict:
+def general_points_of_one_phase(threads: int, repeats: int, points: int, speed: str) -> dict:
     """Per-point cost of R for the example's two-disc overhung rotor (examples/overhung_rotor.py,
     20 elements reduced to 10 modes), window only, the points sharing one settled start: the
-    cost of a batch of `points` less that of one point (which pays the settled start)."""
+    cost of a batch of `points` less that of one point (which pays the settled start). `speed`:
+    "article" (the Jeffcott objective's run-up, 150 -> 250 rad/s) or "example" (150 -> 450)."""
+    ramp = "mrsfd.CosineRamp.article_run_up()" if speed == "article" else "RUN_UP"
     code = (
-        "import json, sys, time, numpy as np\n"
+        "import json, sys, time, numpy as np, mrsfd\n"
         f"sys.path.insert(0, {str(HERE.parent / 'examples')!r})\n"
         "from overhung_rotor import overhung_rotor, RUN_UP, drop\n"
         "from mrsfd import _core\n"
         "rotor = overhung_rotor(modes=10)\n"
-        "r, s = rotor.to_dict(), RUN_UP.to_dict()\n"
+        f"r, s = rotor.to_dict(), {ramp}.to_dict()\n"
         "o = {'initial': 'settled', 'start_time_s': 10.2, 't_end_s': 11.2, 'record': False}\n"
         f"T = np.linspace(10.4, 10.6, {points}); dT = np.linspace(0.5, 0.7, {points})\n"
         "cases = [(drop(a, b).to_dict(), 0.0) for a, b in zip(T, dT)]\n"
@@ -216,16 +218,18 @@ def main(argv=None) -> None:
         f"{same_phase['wall_s'] / 12 * 1e3:.1f} ms per point, "
         f"{same_phase['steps'] / 12:.0f} steps per point"
     )
-    general = general_points_of_one_phase(1, repeats, 12)
     jeffcott_point = same_phase["wall_s"] / 12
-    general_point = general["wall_s"] / general["points"]
-    print(
-        f"objective of the two-disc overhung rotor (examples/overhung_rotor.py, 10 modes, "
-        f"state of {general['size']}), window only, on one settled start, one core: "
-        f"{general_point * 1e3:.1f} ms per point ({general_point / jeffcott_point:.1f}x the "
-        f"Jeffcott objective above; budget 5x); its settled start "
-        f"{general['settle_s'] * 1e3:.0f} ms once"
-    )
+    for speed, what in (("article", "150 -> 250 rad/s"), ("example", "150 -> 450 rad/s")):
+        general = general_points_of_one_phase(1, repeats, 12, speed)
+        general_point = general["wall_s"] / general["points"]
+        print(
+            f"objective of the two-disc overhung rotor (examples/overhung_rotor.py, 10 modes, "
+            f"state of {general['size']}), run-up {what}, window only, on one settled start, "
+            f"one core: {general_point * 1e3:.1f} ms per point, "
+            f"{general['steps'] / (general['points'] + 1):.0f} steps "
+            f"({general_point / jeffcott_point:.1f}x the Jeffcott objective above; budget 5x); "
+            f"its settled start {general['settle_s'] * 1e3:.0f} ms once"
+        )
     one_search = search_in_subprocess(1, [240.0])
     print(
         f"evolution search, psi 240 from (10.7, 0.4): {one_search['wall_s']:.2f} s "

@@ -8,7 +8,8 @@ critical speeds, and the current drop that keeps it smallest (docs/rotors.md §6
 The rotor: 1 m of 50 mm steel shaft in 20 Timoshenko elements, a 20 kg disc at node 7
 between the dampers and a 10 kg disc overhung at node 20; the article's MR damper and oil at
 nodes 0 and 14, each with a 2 MN/m cage spring; unbalances 1e-3 kg m at disc 7 and 5e-4 kg m
-at disc 20 (1 rad ahead). Craig–Bampton keeps the damper and disc translations and 10 modes.
+at disc 20 (1 rad ahead), the steel's damping 2e-5 s × K. Craig–Bampton keeps the damper and
+disc translations and 10 modes.
 It accelerates from 150 to 350 rad/s in 1 s (cosine ramp from 10.2 s), crossing the two
 free-damper critical speeds. Schedules compared: constant 1 A, constant 0 A, the sudden
 switch-off at the best time, and the linear drop (T, ΔT) found by the article's evolution
@@ -75,7 +76,10 @@ def overhung_rotor(modes: int | None = 10) -> RotorModel:
         )
         for node in (0, 14)
     ]
-    return RotorModel(shaft=shaft, dampers=dampers, modes=modes)
+    # Steel's own damping as β K: a damping ratio of 1 % at 1000 rad/s (multi-dof.md §17).
+    return RotorModel(
+        shaft=shaft, dampers=dampers, modes=modes, stiffness_proportional_damping_s=2e-5
+    )
 
 
 RUN_UP = mrsfd.CosineRamp(from_rad_s=150.0, to_rad_s=450.0, start_s=10.2, duration_s=1.0)

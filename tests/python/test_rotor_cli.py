@@ -10,7 +10,9 @@ import sys
 from pathlib import Path
 
 import mrsfd
+import mrsfd.general
 import mrsfd.shaft as sh
+import numpy as np
 import pytest
 from mrsfd.cli import main
 from mrsfd.general import (
@@ -216,3 +218,26 @@ def test_design_on_the_rotor_is_the_worst_phase_of_its_runs(small):
     assert result.check.R_um == pytest.approx(best["R_um[psi=0]"], rel=1e-9)
     with pytest.raises(mrsfd.InvalidInputError, match="family"):
         design_rotor(small, "feedback", speed=speed)
+
+
+def test_structural_damping_is_beta_k_of_the_structure(small):
+    """stiffness_proportional_damping_s adds β K of the structure (not of the cage springs) to
+    C, and survives TOML."""
+    damped = small.replace(stiffness_proportional_damping_s=2e-5)
+    k0 = small.linear_rotor().matrices.k
+    c0, c1 = small.linear_rotor().matrices.c, damped.linear_rotor().matrices.c
+    cage = np.zeros_like(k0)
+    for d in small.dampers:
+        for i in (4 * d.node, 4 * d.node + 1):
+            cage[i, i] = d.cage_spring_stiffness_n_per_m
+    assert np.allclose(c1 - c0, 2e-5 * (k0 - cage), rtol=1e-12, atol=1e-9)
+    assert mrsfd.general.loads_rotor_model(damped.to_toml()) == damped
+    # Light damping barely moves the critical speeds; its overdamped high modes are no modes
+    # (modal.rs: a damping ratio below 0.99), so they do not hide them.
+    for state in ("free", "locked"):
+        bare = [c.speed_rad_s for c in small.critical_speeds(count=2, dampers=state)]
+        with_damping = [c.speed_rad_s for c in damped.critical_speeds(count=2, dampers=state)]
+        assert len(with_damping) == len(bare) >= 1
+        assert with_damping == pytest.approx(bare, rel=1e-3)
+    with pytest.raises(mrsfd.InvalidInputError, match="stiffness_proportional_damping_s"):
+        small.replace(stiffness_proportional_damping_s=-1.0)

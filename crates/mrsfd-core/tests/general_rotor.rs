@@ -701,6 +701,7 @@ fn overhung_on_dampers(modes: Option<usize>) -> RotorOnDampers {
         ],
         outputs: vec![7, 20],
         gravity_m_per_s2: 9.81,
+        stiffness_proportional_damping_s: 0.0,
         modes,
     }
 }

@@ -19,11 +19,12 @@ use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-const ROTOR_KEYS: [&str; 5] = [
+const ROTOR_KEYS: [&str; 6] = [
     "structure",
     "dampers",
     "outputs",
     "gravity_m_per_s2",
+    "stiffness_proportional_damping_s",
     "modes",
 ];
 const DAMPER_KEYS: [&str; 5] = [
@@ -155,6 +156,7 @@ pub(crate) fn rotor_from(obj: &Bound<'_, PyAny>) -> PyResult<RotorOnDampers> {
         unbalances,
         outputs,
         gravity_m_per_s2: top.f64_or("gravity_m_per_s2", 9.81)?,
+        stiffness_proportional_damping_s: top.f64_or("stiffness_proportional_damping_s", 0.0)?,
         modes,
     };
     if rotor.dampers.is_empty() {

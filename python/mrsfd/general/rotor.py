@@ -155,6 +155,9 @@ class RotorModel:
     outputs: Sequence[int] | None = None
     modes: int | None = 10
     gravity_m_per_s2: float = 9.81
+    #: β of the shaft's structural damping β K (stiffness-proportional: a damping ratio β ω / 2
+    #: at each natural frequency ω), s; 0: none (multi-dof.md §17).
+    stiffness_proportional_damping_s: float = 0.0
 
     def __post_init__(self) -> None:
         _of_type("shaft", self.shaft, ShaftRotor)
@@ -174,9 +177,8 @@ class RotorModel:
         object.__setattr__(self, "outputs", outputs)
         if self.modes is not None:
             object.__setattr__(self, "modes", _as_int("modes", self.modes))
-        object.__setattr__(
-            self, "gravity_m_per_s2", _as_float("gravity_m_per_s2", self.gravity_m_per_s2)
-        )
+        for name in ("gravity_m_per_s2", "stiffness_proportional_damping_s"):
+            object.__setattr__(self, name, _as_float(name, getattr(self, name)))
         _core.general_validate(self.to_dict())
 
     def __eq__(self, other: object) -> bool:
@@ -200,12 +202,20 @@ class RotorModel:
             "dampers": [d.to_dict() for d in self.dampers],
             "outputs": list(self.outputs),  # type: ignore[arg-type]
             "gravity_m_per_s2": self.gravity_m_per_s2,
+            "stiffness_proportional_damping_s": self.stiffness_proportional_damping_s,
             "modes": self.modes,
         }
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> RotorModel:
-        allowed = ("structure", "dampers", "outputs", "gravity_m_per_s2", "modes")
+        allowed = (
+            "structure",
+            "dampers",
+            "outputs",
+            "gravity_m_per_s2",
+            "stiffness_proportional_damping_s",
+            "modes",
+        )
         for key in data:
             if key not in allowed:
                 raise InvalidInputError(f"unknown key {key} (allowed: {', '.join(allowed)})")
@@ -218,6 +228,7 @@ class RotorModel:
             outputs=data.get("outputs"),
             modes=data.get("modes", 10),
             gravity_m_per_s2=data.get("gravity_m_per_s2", 9.81),
+            stiffness_proportional_damping_s=data.get("stiffness_proportional_damping_s", 0.0),
         )
 
     def to_toml(self) -> str:
@@ -228,6 +239,8 @@ class RotorModel:
             f"outputs = {_toml_value(list(self.outputs))}",  # type: ignore[arg-type]
             f"modes = {_toml_value('full' if self.modes is None else self.modes)}",
             f"gravity_m_per_s2 = {_toml_value(self.gravity_m_per_s2)}",
+            "stiffness_proportional_damping_s = "
+            f"{_toml_value(self.stiffness_proportional_damping_s)}",
             "",
         ]
         lines = [*head, self.shaft.to_toml(), ""]
@@ -380,7 +393,7 @@ def _toml_value(value: Any) -> str:
 
 # --- TOML ----------------------------------------------------------------------------------
 
-_OWN_TOP = ("dampers", "outputs", "modes", "gravity_m_per_s2")
+_OWN_TOP = ("dampers", "outputs", "modes", "gravity_m_per_s2", "stiffness_proportional_damping_s")
 _SHAFT_TOP = ("shaft", "discs", "bearings", "unbalances")
 
 
@@ -431,4 +444,5 @@ def _from_toml(doc: Mapping[str, Any]) -> RotorModel:
         outputs=own.get("outputs"),
         modes=modes,
         gravity_m_per_s2=own.get("gravity_m_per_s2", 9.81),
+        stiffness_proportional_damping_s=own.get("stiffness_proportional_damping_s", 0.0),
     )

@@ -44,7 +44,9 @@ pub enum GeneralInitial {
 /// contraction, is below `tolerance`; else Newton on the period map, done when its step is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settling {
-    pub tolerance: f64,
+    /// None: 100 × the run's rtol (at least 1e-9), the Jeffcott core's shooting tolerance
+    /// (periodic.rs): the period map is only as smooth as the integration.
+    pub tolerance: Option<f64>,
     pub warm_up_periods: usize,
     pub max_iterations: usize,
 }
@@ -52,7 +54,7 @@ pub struct Settling {
 impl Default for Settling {
     fn default() -> Self {
         Settling {
-            tolerance: 1e-7,
+            tolerance: None,
             warm_up_periods: 40,
             max_iterations: 12,
         }
@@ -681,6 +683,9 @@ pub(crate) fn settled_state(
             .fold(0.0, f64::max)
     };
     let settling = options.settling;
+    let tolerance = settling
+        .tolerance
+        .unwrap_or((100.0 * options.control.rtol).max(1e-9));
     // Periods of the flow: a well damped orbit settles here; the others come near it.
     let mut x = DVector::from_vec(eq.at_rest(eq.static_position()));
     let mut previous_change = f64::NAN;
@@ -694,9 +699,7 @@ pub(crate) fn settled_state(
         let ratio = (change / previous_change).min(0.999);
         previous_change = change;
         // Two periods in a row: one dip of two beating modes is not a settled orbit.
-        if change == 0.0
-            || (ratio.is_finite() && change * ratio / (1.0 - ratio) <= settling.tolerance)
-        {
+        if change == 0.0 || (ratio.is_finite() && change * ratio / (1.0 - ratio) <= tolerance) {
             settled_periods += 1;
             if settled_periods == 2 || change == 0.0 {
                 return Ok(x.iter().copied().collect());
@@ -744,7 +747,7 @@ pub(crate) fn settled_state(
                 reason: "singular shooting Jacobian (a Floquet multiplier at 1)".into(),
             })?;
         // A full step this small is the fixed point (Newton's error is its square).
-        if norm(&dx) <= settling.tolerance {
+        if norm(&dx) <= tolerance {
             return Ok((&x + &dx).iter().copied().collect());
         }
         // Damped: halve the step until the residual falls; if it never does, the map is
@@ -768,7 +771,7 @@ pub(crate) fn settled_state(
             if lambda < 1.0 / 64.0 {
                 // At the map's noise floor: the state already repeats over a period within
                 // the tolerance, which is what the warm-up asks too.
-                if norm(&residual) <= settling.tolerance {
+                if norm(&residual) <= tolerance {
                     return Ok(x.iter().copied().collect());
                 }
                 return Err(MrsfdError::PeriodicOrbit {
@@ -790,7 +793,7 @@ pub(crate) fn settled_state(
             settling.warm_up_periods,
             settling.max_iterations,
             norm(&residual),
-            settling.tolerance
+            tolerance
         ),
     })
 }

@@ -33,6 +33,9 @@ pub struct RotorOnDampers {
     pub outputs: Vec<usize>,
     /// g along −z (0: none).
     pub gravity_m_per_s2: f64,
+    /// β of the shaft's structural damping β K (stiffness-proportional: modal damping ratio
+    /// β ω / 2 at each natural frequency ω), added to the structure's C; 0: none.
+    pub stiffness_proportional_damping_s: f64,
     /// Fixed-interface modes kept by Craig–Bampton; None: the full model.
     pub modes: Option<usize>,
 }
@@ -115,6 +118,13 @@ impl RotorOnDampers {
             self.check_node(&format!("outputs[{i}]"), node)?;
         }
         within("gravity_m_per_s2", self.gravity_m_per_s2, 0.0, 1e3, "m/s²")?;
+        within(
+            "stiffness_proportional_damping_s",
+            self.stiffness_proportional_damping_s,
+            0.0,
+            1.0,
+            "s",
+        )?;
         if let Some(modes) = self.modes {
             let kept = self.kept_dofs().len();
             if modes > n - kept {
@@ -148,9 +158,13 @@ impl RotorOnDampers {
             .collect()
     }
 
-    /// The structure with the cage springs at the damper nodes (the dampers free: no film).
+    /// The structure with its structural damping β K and the cage springs at the damper
+    /// nodes (the dampers free: no film).
     pub fn free_structure(&self) -> Matrices {
         let mut m = self.structure.clone();
+        if self.stiffness_proportional_damping_s > 0.0 {
+            m.damping += &m.stiffness * self.stiffness_proportional_damping_s;
+        }
         for d in &self.dampers {
             let s = crate::general::Station::node(d.node);
             m.stiffness[(s.y, s.y)] += d.cage_spring_stiffness_n_per_m;

@@ -126,7 +126,8 @@ pub fn damped_modes(matrices: &Matrices, speed_rad_s: f64, count: usize) -> Resu
     Ok(modes)
 }
 
-/// Eigenvalues of [0 I; −M⁻¹K  −M⁻¹(C + ΩG)] with Im λ > 0, by increasing Im λ.
+/// Eigenvalues of [0 I; −M⁻¹K  −M⁻¹(C + ΩG)] that oscillate (damping ratio below 0.99), by
+/// increasing Im λ.
 fn oscillating_eigenvalues(matrices: &Matrices, speed_rad_s: f64) -> Result<Vec<C64>> {
     let n = matrices.dof_count();
     let chol = mass_factor(&matrices.mass)?;
@@ -146,11 +147,16 @@ fn oscillating_eigenvalues(matrices: &Matrices, speed_rad_s: f64) -> Result<Vec<
             "finite, reasonably scaled matrices",
         )
     })?;
+    // Oscillating: a damping ratio below 0.99 (Im λ > 0.141 |λ|; at 0.99 a free vibration
+    // falls by e⁻⁴⁴ per cycle). The overdamped pairs of stiffness-proportional damping
+    // (|λ| ~ 5·10⁴ s⁻¹ on a 20-element shaft) are real at standstill but get an Im λ of a few
+    // rad/s from Ω G: kept, they were the "lowest modes" of every Campbell diagram at speed
+    // and hid the critical speeds.
     let mut lambdas: Vec<C64> = schur
         .complex_eigenvalues()
         .iter()
         .copied()
-        .filter(|l| l.im > 0.0)
+        .filter(|l| l.im > (1.0 - 0.99f64 * 0.99).sqrt() * l.norm())
         .collect();
     lambdas.sort_by(|a, b| a.im.total_cmp(&b.im));
     Ok(lambdas)
