@@ -270,7 +270,10 @@ def simulate(
     _of_type("speed", speed, SpeedSchedule)
     _of_type("current", current, CurrentSchedule)
     options = SimulationOptions(
-        unbalance_phase_deg=float(unbalance_phase_deg),
+        # The default as a plain float; anything given is checked by the options as given.
+        unbalance_phase_deg=(
+            240.0 if type(unbalance_phase_deg) is _ArticlePhase else unbalance_phase_deg
+        ),
         t_end_s=t_end_s,
         initial=initial,  # type: ignore[arg-type]
         start_time_s=start_time_s,
