@@ -310,11 +310,7 @@ class ShaftRotor:
         _core.shaft_matrices(self.to_dict())
 
     def __eq__(self, other: object) -> bool:
-        if not isinstance(other, ShaftRotor):
-            return NotImplemented
-        return all(
-            getattr(self, f.name) == getattr(other, f.name) for f in dataclasses.fields(self)
-        )
+        return fields_equal(self, other, ShaftRotor)
 
     __hash__ = None  # type: ignore[assignment]
 
@@ -488,6 +484,14 @@ def _ross_matrices(rotor: Any, speed_rad_s: float) -> tuple[np.ndarray, ...]:
                 "a rotor whose lateral motion is uncoupled from its axial and torsional motion",
             )
     return tuple(a[np.ix_(keep, keep)] for a in full.values())
+
+
+def fields_equal(a: Any, b: object, kind: type) -> Any:
+    """Dataclass equality field by field (NumPy-holding fields compare by their own ``==``),
+    or NotImplemented when ``b`` is not a ``kind``."""
+    if not isinstance(b, kind):
+        return NotImplemented
+    return all(getattr(a, f.name) == getattr(b, f.name) for f in dataclasses.fields(a))
 
 
 def _speeds(values: Any) -> np.ndarray:

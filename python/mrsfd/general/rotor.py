@@ -37,6 +37,7 @@ from mrsfd.shaft import (
     _from_document,
     _ross_matrices,
     _toml_names,
+    fields_equal,
 )
 
 try:  # Python ≥ 3.11
@@ -182,11 +183,7 @@ class RotorModel:
         _core.general_validate(self.to_dict())
 
     def __eq__(self, other: object) -> bool:
-        if not isinstance(other, RotorModel):
-            return NotImplemented
-        return all(
-            getattr(self, f.name) == getattr(other, f.name) for f in dataclasses.fields(self)
-        )
+        return fields_equal(self, other, RotorModel)
 
     __hash__ = None  # type: ignore[assignment]
 
