@@ -1,8 +1,10 @@
 """mrsfd's multi-DOF rotor against ROSS (ross-rotordynamics, the `ross` extra) on ROSS's own
 example rotor, ``ross.rotor_example()``: six steel elements, two discs, two linear anisotropic
 bearings (docs/theory/multi-dof.md §14). Imported through its assembled matrices and rebuilt
-from its element data; natural frequencies and critical speeds within 0.5 %, the steady
-unbalance response within 1 % (issue 12). Each test prints its table (``pytest -s``)."""
+from its element data; natural frequencies, damped frequencies and critical speeds within 10⁻⁹
+(they agree to about 10⁻¹¹, docs/theory/multi-dof.md §14), the steady unbalance response within
+10⁻⁶ (issue 12). Each test prints its table (``pytest -s``). ROSS is in the test extra: a
+failing ``import ross`` fails the suite (it is not skipped)."""
 
 from __future__ import annotations
 
@@ -16,10 +18,15 @@ import pytest
 
 with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
     warnings.simplefilter("ignore")
-    try:  # ROSS prints REFPROP notices on import; it breaks on import with plotly ≥ 6
-        import ross as rs
-    except Exception as exc:  # pragma: no cover - ROSS is an optional extra
-        pytest.skip(f"ross is not importable: {exc}", allow_module_level=True)
+    # ROSS prints REFPROP notices on import. It breaks on import with plotly ≥ 6 (the extra
+    # pins plotly < 6): that must fail the suite, so the import is not guarded.
+    import ross as rs
+
+# Every frequency within 10⁻⁹ of ROSS's (docs/theory/multi-dof.md §14); measured: 8.7e-12 for
+# the natural frequencies, 6.5e-12 for the damped ones, 2.6e-11 for the critical speeds.
+RTOL = 1e-9
+# Our forward critical speeds of rotor_example() (rad/s), to the printed digits (§14).
+FORWARD_CRITICAL_SPEEDS = [96.29553, 300.35151, 866.82716, 1117.24648]
 
 SPEEDS = np.array([30.0, 80.0, 150.0, 250.0, 450.0, 900.0])
 
@@ -105,8 +112,8 @@ def test_natural_frequencies_match_ross(example):
     print(f"{'ROSS':>12} {'from_ross':>12} {'elements':>12} {'error %':>9}")
     for r, o, b in zip(ross_wn, ours, built, strict=True):
         print(f"{r:>12.5f} {o:>12.5f} {b:>12.5f} {100 * (o / r - 1):>9.2e}")
-    np.testing.assert_allclose(ours, ross_wn, rtol=5e-3)
-    np.testing.assert_allclose(built, ross_wn, rtol=5e-3)
+    np.testing.assert_allclose(ours, ross_wn, rtol=RTOL)
+    np.testing.assert_allclose(built, ross_wn, rtol=RTOL)
 
 
 def test_damped_frequencies_at_speed_match_ross(damped):
@@ -118,14 +125,15 @@ def test_damped_frequencies_at_speed_match_ross(damped):
         ours = rotor.damped_modes(speed, 8).frequency_rad_s[0]
         for r, o in zip(ross_wd, ours, strict=True):
             print(f"{speed:>8.0f} {r:>12.5f} {o:>12.5f} {100 * (o / r - 1):>9.2e}")
-        np.testing.assert_allclose(ours, ross_wd, rtol=5e-3)
+        np.testing.assert_allclose(ours, ross_wd, rtol=RTOL)
 
 
 def test_critical_speeds_match_ross(example):
     """ROSS lists every crossing of the synchronous line (both whirls) with a label that
     changes with its num_modes; ours are the forward ones (§11). So: each of our forward
     critical speeds below 1200 rad/s is one of ROSS's crossings, and at each ROSS lateral
-    crossing one of our modes has the frequency of the speed, both within 0.5 %."""
+    crossing one of our modes has the frequency of the speed, both within 10⁻⁹; and ours are
+    pinned to their printed digits."""
     crit = example.run_critical_speed(num_modes=24, rtol=1e-9)
     wn, whirl = np.asarray(crit._wn), [str(d) for d in crit.whirl_direction]
     rotor = sh.ShaftRotor.from_ross(example)
@@ -140,11 +148,11 @@ def test_critical_speeds_match_ross(example):
         k = int(np.argmin(np.abs(f - r)))
         error = 100 * (f[k] / r - 1)
         print(f"{r:>12.5f} {d:>10} {f[k]:>12.5f} {modes.whirl[0][k]:>9} {error:>9.2e}")
-        assert abs(f[k] / r - 1) < 5e-3
+        assert abs(f[k] / r - 1) < RTOL, (r, f[k])
     print("mrsfd forward critical speeds:", np.round(ours, 5))
-    assert len(ours) == 4
+    np.testing.assert_allclose(ours, FORWARD_CRITICAL_SPEEDS, rtol=0, atol=5e-6)
     for o in ours:
-        assert np.min(np.abs(wn / o - 1)) < 5e-3, o
+        assert np.min(np.abs(wn / o - 1)) < RTOL, o
 
 
 @pytest.mark.parametrize("which", ["example", "damped"])
