@@ -214,9 +214,21 @@ def test_every_part_carries_the_study_in_its_schema(tmp_path):
     assert pd.read_parquet(out).shape[0] == 2  # a plain Parquet dataset for other tools
 
 
+def _short_base(tmp_path: Path) -> Path:
+    """A base configuration whose runs end at 10.8 s (0.6 s after the settled start): the
+    sweeps that test storage cost a fraction of the article's full run-up."""
+    config = tmp_path / "short.toml"
+    config.write_text("[simulation]\nt_end_s = 10.8\n", encoding="utf-8")
+    return config
+
+
+#: 60 short points in 20 chunks of 3 (with ``--config`` of :func:`_short_base`).
+KILLED = ["--param", "T=10.3:11.1:10", "--param", "dT=0.1:1.0:6", "--chunk-size", "3"]
+
+
 def test_resume_after_sigkill_computes_only_the_missing_chunks(tmp_path, capsys):
     out = tmp_path / "killed.parquet"
-    argv = RESUMED
+    argv = [*KILLED, "--config", str(_short_base(tmp_path))]
     env = {**os.environ, "MRSFD_TRACEBACK": "1"}
     process = subprocess.Popen(
         [sys.executable, "-m", "mrsfd", "sweep", *argv, "--out", str(out)],
@@ -224,26 +236,41 @@ def test_resume_after_sigkill_computes_only_the_missing_chunks(tmp_path, capsys)
         stderr=subprocess.PIPE,
         env=env,
     )
-    deadline = time.monotonic() + 60
-    while len(list(out.glob("part-*.parquet"))) < 3:
-        assert process.poll() is None, process.stderr.read() if process.stderr else ""
-        assert time.monotonic() < deadline
-        time.sleep(0.01)
-    process.send_signal(signal.SIGKILL)
-    process.wait(timeout=30)
+    try:
+        deadline = time.monotonic() + 60
+        while len(list(out.glob("part-*.parquet"))) < 3:
+            assert process.poll() is None, process.stderr.read() if process.stderr else ""
+            assert time.monotonic() < deadline
+            time.sleep(0.005)
+        process.send_signal(signal.SIGKILL)
+        process.wait(timeout=30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
     assert process.returncode == -signal.SIGKILL
     finished = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in out.glob("part-*")}
-    assert 3 <= len(finished) < 30, "the kill came too late to test a resume"
+    assert 3 <= len(finished) < 20, "the kill came too late to test a resume"
+    # A write cut short by a kill leaves a temporary part: resuming removes it.
+    stale = out / f".part-00019.parquet.{process.pid}.tmp"
+    stale.write_bytes(b"PAR1 half a part")
 
     resumed = _sweep_json([*argv, "--out", str(out)], capsys)
-    assert resumed["computed"] == 150 - 5 * len(finished)
-    assert resumed["from_earlier_runs"] == 5 * len(finished)
+    assert resumed["computed"] == 60 - 3 * len(finished)
+    assert resumed["from_earlier_runs"] == 3 * len(finished)
     after = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in out.glob("part-*")}
     assert {name: after[name] for name in finished} == finished  # not written again
-    assert len(after) == 30 and not list(out.glob(".*tmp"))
+    assert len(after) == 20 and not stale.exists() and not list(out.glob(".*tmp"))
     rows = read_sweep(out)
-    assert rows["point"].tolist() == list(range(150)) and rows.attrs["complete"]
+    assert rows["point"].tolist() == list(range(60)) and rows.attrs["complete"]
     assert (rows["status"] == 0).all()
+    # The killed and resumed dataset is the uninterrupted sweep, to the bit.
+    whole = mrsfd.sweep(
+        {"T": "10.3:11.1:10", "dT": "0.1:1.0:6"},
+        config=mrsfd.load_config(_short_base(tmp_path)),
+        chunk_size=3,
+    )
+    pd.testing.assert_frame_equal(_pure(rows), _pure(whole), check_exact=True)
 
 
 def test_the_landscape_command_writes_pictures(tmp_path, capsys):
