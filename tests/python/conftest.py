@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
+from collections.abc import Callable, Iterator
 
 # Plots render off-screen, in every process the tests start.
 os.environ["MPLBACKEND"] = "Agg"
@@ -34,3 +37,63 @@ def short_result() -> mrsfd.SimulationResult:
 def article_result() -> mrsfd.SimulationResult:
     """The article's case of docs/validation.md §1: ψ = 240°, constant 1 A, run-up to 13 s."""
     return mrsfd.simulate()
+
+
+# Ctrl-C in the tests. A suite started from a job that ignores SIGINT (`nohup ... &`, or a shell
+# script's background job) hands the ignore on to every process it starts, and Python then
+# leaves SIGINT ignored: a signal the tests send would do nothing. The CLI must keep respecting
+# an inherited ignore, so the tests undo it for themselves, not in the code under test.
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _sigint_raises_keyboard_interrupt():
+    """In this process, SIGINT raises KeyboardInterrupt, as in a terminal, even when the suite
+    inherited "ignore": the API tests send it to themselves (os.kill, _thread.interrupt_main)."""
+    previous = signal.getsignal(signal.SIGINT)
+    if previous is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    if previous is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _default_sigint() -> None:  # in the child, between fork and exec
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@pytest.fixture
+def sigint_child() -> Iterator[Callable[..., subprocess.Popen]]:
+    """``start(args, **popen_kwargs)``: a child process for a test that sends it SIGINT.
+
+    The child starts with SIGINT's default disposition whatever this suite inherited, in a
+    process group of its own; the group is killed when the test ends, so a test that fails
+    (the signal missed, a timeout) leaves nothing computing behind it. Defaults: text pipes on
+    stdout and stderr, the environment without ``MRSFD_TRACEBACK``; ``ignore_sigint=True``
+    starts it with SIGINT ignored instead, as ``nohup ... &`` would.
+    """
+    children: list[subprocess.Popen] = []
+
+    def start(args: list[str], ignore_sigint: bool = False, **popen_kwargs) -> subprocess.Popen:
+        env = dict(os.environ)
+        env.pop("MRSFD_TRACEBACK", None)
+        options = {"stdout": subprocess.PIPE, "stderr": subprocess.PIPE, "text": True, "env": env}
+        options.update(popen_kwargs)
+        disposition = _ignore_sigint if ignore_sigint else _default_sigint
+        child = subprocess.Popen(args, preexec_fn=disposition, process_group=0, **options)
+        children.append(child)
+        return child
+
+    yield start
+    for child in children:
+        try:  # the group: whatever the child started too, even if the child itself has ended
+            os.killpg(child.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        child.wait(timeout=30)
+        for stream in (child.stdin, child.stdout, child.stderr):
+            if stream is not None:
+                stream.close()

@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
 import sys
 import textwrap
 import threading
@@ -30,23 +29,18 @@ EXIT_BOUND_S = 1.0
 SIGNAL_AFTER_S = 2.0
 
 
-def _interrupt(args: list[str], after_s: float = SIGNAL_AFTER_S) -> tuple[int, float, str, str]:
-    """Run ``args``, SIGINT it after ``after_s``; (exit code, seconds to exit, stdout, stderr)."""
-    process = subprocess.Popen(
-        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env()
-    )
+def _interrupt(
+    start, args: list[str], after_s: float = SIGNAL_AFTER_S
+) -> tuple[int, float, str, str]:
+    """Run ``args`` with ``start`` (the ``sigint_child`` fixture), SIGINT it after ``after_s``;
+    (exit code, seconds to exit, stdout, stderr)."""
+    process = start(args)
     time.sleep(after_s)
     assert process.poll() is None, "the command ended before the signal: give it more work"
     sent = time.perf_counter()
     process.send_signal(signal.SIGINT)
     out, err = process.communicate(timeout=30)
     return process.returncode, time.perf_counter() - sent, out, err
-
-
-def _env() -> dict[str, str]:
-    env = dict(os.environ)
-    env.pop("MRSFD_TRACEBACK", None)
-    return env
 
 
 def _mrsfd() -> list[str]:
@@ -70,12 +64,24 @@ LONG_COMMANDS = {
 
 
 @pytest.mark.parametrize("name", sorted(LONG_COMMANDS))
-def test_sigint_stops_a_long_command_at_once(name):
-    code, elapsed, out, err = _interrupt(_mrsfd() + LONG_COMMANDS[name])
+def test_sigint_stops_a_long_command_at_once(name, sigint_child):
+    code, elapsed, out, err = _interrupt(sigint_child, _mrsfd() + LONG_COMMANDS[name])
     print(f"{name}: SIGINT to exit {elapsed:.3f} s")
     assert code == 130, (code, err)
     assert elapsed < EXIT_BOUND_S, f"{name} took {elapsed:.2f} s to stop"
     _assert_one_line(err)
+
+
+def test_an_inherited_ignore_of_sigint_is_respected(sigint_child):
+    """``nohup mrsfd ... &``: a SIGINT its parent ignores, the command ignores too, during its
+    start-up (where it would otherwise be noted and reported) and its run."""
+    process = sigint_child(_mrsfd() + LONG_COMMANDS["simulate"], ignore_sigint=True)
+    for after_s in (0.05, 0.1, 0.3, SIGNAL_AFTER_S):
+        time.sleep(after_s)
+        process.send_signal(signal.SIGINT)
+    time.sleep(1.0)
+    assert process.poll() is None, process.communicate()
+    # The fixture kills it.
 
 
 def test_an_interrupted_phase_sweep_prints_the_phases_it_finished(capsys, monkeypatch):
@@ -108,17 +114,11 @@ START_UP_SCRIPT = (
 )
 
 
-def test_sigint_during_start_up_never_prints_a_traceback():
+def test_sigint_during_start_up_never_prints_a_traceback(sigint_child):
     """From the first line of ``mrsfd.cli`` Ctrl-C is handled: during the imports (NumPy,
     pandas, the core load inside ``main``), and after."""
     for after_s in (0.03, 0.05, 0.08, 0.1, 0.15, 0.2, 0.3, 0.4, 0.6):
-        process = subprocess.Popen(
-            [sys.executable, "-c", START_UP_SCRIPT, *LONG_COMMANDS["optimize"]],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-            env=_env(),
-        )
+        process = sigint_child([sys.executable, "-c", START_UP_SCRIPT, *LONG_COMMANDS["optimize"]])
         assert process.stderr.readline() == "ready\n"
         time.sleep(after_s)
         process.send_signal(signal.SIGINT)
@@ -146,8 +146,10 @@ BATCH_SCRIPT = textwrap.dedent(
 )
 
 
-def test_sigint_stops_a_batch_and_keeps_the_finished_points():
-    code, elapsed, out, err = _interrupt([sys.executable, "-c", BATCH_SCRIPT], after_s=3.0)
+def test_sigint_stops_a_batch_and_keeps_the_finished_points(sigint_child):
+    code, elapsed, out, err = _interrupt(
+        sigint_child, [sys.executable, "-c", BATCH_SCRIPT], after_s=3.0
+    )
     print(f"evaluate_batch: SIGINT to exit {elapsed:.3f} s")
     assert code == 130, err
     assert elapsed < EXIT_BOUND_S

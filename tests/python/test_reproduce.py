@@ -295,9 +295,9 @@ def test_the_html_report_opens_in_headless_chromium(study):
     assert (out / SCREENSHOT).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_ctrl_c_stops_the_study_with_one_line_and_keeps_what_was_written(tmp_path):
+def test_ctrl_c_stops_the_study_with_one_line_and_keeps_what_was_written(tmp_path, sigint_child):
     out = tmp_path / "stopped"
-    process = subprocess.Popen(
+    process = sigint_child(
         [sys.executable, "-m", "mrsfd", "reproduce", "--out", str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

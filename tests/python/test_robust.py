@@ -301,8 +301,8 @@ def test_cli_bad_specs_give_one_line_naming_them_and_exit_2(args, named):
     assert named in lines[0]
 
 
-def test_cli_ctrl_c_is_one_line_and_exit_130():
-    process = subprocess.Popen(
+def test_cli_ctrl_c_is_one_line_and_exit_130(sigint_child):
+    process = sigint_child(
         [sys.executable, "-m", "mrsfd", "optimize", "--robust", "psi=0,60,120,180,240,300"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

@@ -316,9 +316,9 @@ def test_ctrl_c_keeps_the_finished_chunks_and_the_rerun_completes(tmp_path):
     assert rows.attrs["computed"] == 2 and rows["point"].tolist() == list(range(8))
 
 
-def test_sigint_ends_the_command_with_one_line(tmp_path):
+def test_sigint_ends_the_command_with_one_line(tmp_path, sigint_child):
     out = tmp_path / "int.parquet"
-    process = subprocess.Popen(
+    process = sigint_child(
         [sys.executable, "-m", "mrsfd", "sweep", *RESUMED, "--out", str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
