@@ -362,21 +362,34 @@ DESIGN_KEYS = {
 }
 
 
-def test_cli_json_keys_save_and_simulate_give_the_same_r(tmp_path):
+# Each search starts away from its optimum, so a result equal to the start would fail: the pwl
+# start is the article's drop, not the best of the lagged coil over ψ = 180°, 240° (measured:
+# worst case 399.75 → 396.89 μm in 10 candidates); the speed family's is the quasi-static
+# I*(ω) (444.1 → 394.8 μm in 8).
+@pytest.mark.parametrize(
+    ("family", "args", "tau", "start_report"),
+    [
+        (
+            "pwl",
+            ["--knots", "1", "--robust", "psi=180,240", "--max-evaluations", "10"],
+            0.05,
+            "article",
+        ),
+        ("speed", ["--knots", "1", "--max-evaluations", "8"], 0.02, "quasi_static"),
+    ],
+)
+def test_cli_json_keys_save_and_simulate_give_the_same_r(tmp_path, family, args, tau, start_report):
     saved = tmp_path / "designed.toml"
     plot = tmp_path / "designed.png"
     done = run(
         "design",
         "--family",
-        "pwl",
-        "--knots",
-        "1",
+        family,
+        *args,
         "--method",
         "nelder-mead",
-        "--max-evaluations",
-        "3",
-        "--robust",
-        "psi=180,240",
+        "--coil-time-constant",
+        str(tau),
         "--json",
         "--save",
         str(saved),
@@ -386,14 +399,24 @@ def test_cli_json_keys_save_and_simulate_give_the_same_r(tmp_path):
     assert done.returncode == 0, done.stderr
     data = json.loads(done.stdout)
     assert DESIGN_KEYS <= set(data)
-    assert data["family"] == "pwl" and data["evaluations"] <= 3
-    assert set(data["schedule"]) == {"kind", "time_s", "current_a"}
+    assert data["family"] == family and data["evaluations"] <= int(args[-1])
+    knots = "time_s" if family == "pwl" else "speed_rad_s"
+    assert set(data["schedule"]) == {"kind", knots, "current_a"}
     assert data["worst_case_R_um"] >= max(c["R_um"] for c in data["cases"]) - 1e-9
     assert {"R_um", "worst_case_R_um", "schedule"} <= set(data["article"])
+    assert data["settings"]["coil_time_constant_s"] == tau
     assert plot.stat().st_size > 10_000
+    # The search moved: the result is not its start, and strictly better than it on the same
+    # footing (the start's report: the article's drop for pwl, the quasi-static law for speed).
+    start = data["settings"]["search"]["start"]
+    assert list(data["parameters"].values()) != pytest.approx(start, abs=1e-6)
+    if family == "pwl":
+        assert start == pytest.approx([10.4875, 0.6125, 0.0])
+    assert data["worst_case_R_um"] < data[start_report]["worst_case_R_um"] - 1.0
 
     config = mrsfd.load_config(saved)
     assert config.current.to_dict() == data["schedule"]
+    assert config.model.fluid.coil_time_constant_s == tau
     again = run("simulate", "--config", str(saved), "--json")
     assert again.returncode == 0, again.stderr
     summary = json.loads(again.stdout)
