@@ -288,6 +288,32 @@ def test_the_robust_worst_case_is_no_less_than_each_case():
         )
     assert goal(np.array([[10.4875, 0.6125]]))[0] == values[0]  # a repeat is not run again
     assert goal.runs == 6
+    # Each case is the run mrsfd.simulate gives with that case's phase, run-up and unbalance,
+    # from the family's start (9.2 s) to t_end: the t_a and e_T cases are not the nominal run.
+    article = mrsfd.Model.article()
+    by_hand = {
+        labels[0]: (article, RUN_UP, 0.0),
+        labels[1]: (article, RUN_UP.replace(duration_s=0.9), 120.0),
+        labels[2]: (article.replace(unbalance_eccentricity_m=40e-6), RUN_UP, 240.0),
+    }
+    for k, x in enumerate([(10.4875, 0.6125), (10.6, 0.3)]):
+        row = history.iloc[k]
+        for lab, (model, speed, psi) in by_hand.items():
+            alone = mrsfd.simulate(
+                model,
+                speed=speed,
+                current=mrsfd.LinearCurrentRamp.drop(*x),
+                unbalance_phase_deg=psi,
+                start_time_s=family.start_time_s,
+                record=False,
+            )
+            window, whole = alone.max_radial_displacement_m, alone.max_radial_displacement_run_m
+            assert row[f"R_um[{lab}]"] == pytest.approx(window * 1e6, rel=1e-9)
+            assert row[f"R_run_um[{lab}]"] == pytest.approx(whole * 1e6, rel=1e-9)
+            assert row[f"coil_energy_a2s[{lab}]"] == pytest.approx(alone.coil_energy_a2s, rel=1e-9)
+    # The cases differ (a case silently run as the nominal one would give equal R).
+    r = [history.iloc[0][f"R_um[{lab}]"] for lab in labels]
+    assert len({round(v, 6) for v in r}) == 3
 
 
 def test_coil_energy_of_the_drop():
@@ -301,8 +327,9 @@ def test_coil_energy_of_the_drop():
             )
         ]
     )
-    if "coil_energy_a2s" in table:  # the core's, of the actual current (τ_coil = 0)
-        assert table["coil_energy_a2s"][0] == pytest.approx(1.5, rel=1e-6)
+    assert table["status"][0] == 0
+    # the core's, of the actual current (τ_coil = 0)
+    assert table["coil_energy_a2s"][0] == pytest.approx(1.5, rel=1e-6)
 
 
 # ---- the quasi-static start --------------------------------------------------------------------
@@ -323,13 +350,18 @@ def test_knot_reduction_keeps_the_switch_of_the_envelope():
 # ---- the API and the command line --------------------------------------------------------------
 
 
-def test_design_api_on_the_article_problem_is_no_worse_than_its_start():
+def test_design_api_on_the_article_problem_improves_on_a_start_away_from_the_optimum():
+    # A late, slow drop 33 μm above the article's optimum (measured 428.28 μm; 394.65 after 6
+    # candidates): a search that returned its start would fail the strict improvement.
+    start = [10.7, 0.8, 0.2]
     result = mrsfd.design.design(
-        "pwl", knots=1, method="nelder-mead", max_evaluations=6, objective="window"
+        "pwl", knots=1, method="nelder-mead", max_evaluations=6, objective="window", start=start
     )
-    start = result.history.iloc[0]  # the article's optimum through one knot
-    assert result.value <= start["value"]
-    assert result.R_um <= result.article.R_um + 1e-6
+    first = result.history.iloc[0]
+    assert [first[n] for n in ("t_dep_s", "dt_1_s", "I_1_a")] == start
+    assert result.value < first["value"] - 5.0
+    assert result.value == result.history["value"].min()
+    assert list(result.parameters.values()) != pytest.approx(start)
     assert result.worst_case_R_um == pytest.approx(result.R_um)  # no robust set: one case
     assert result.evaluations == len(result.history) <= 6
     assert isinstance(result.schedule, mrsfd.TabulatedCurrent)

@@ -195,8 +195,8 @@ def test_sweep_rows_are_their_runs(capsys, small, small_toml, tmp_path):
 
 def test_design_on_the_rotor_is_the_worst_phase_of_its_runs(small):
     """The design objective on the general rotor: the best candidate's value is the worst of
-    its phases' R (each a run from the shared settled start), and better than its start; a
-    feedback family is refused by name."""
+    its phases' R (each a run from the shared settled start), and strictly better than a start
+    away from the optimum; a feedback family is refused by name."""
     speed = CosineRamp(150.0, 250.0, 0.2, 1.0)
     options = RotorRunOptions(t_end_s=1.4)
     result = design_rotor(
@@ -207,10 +207,12 @@ def test_design_on_the_rotor_is_the_worst_phase_of_its_runs(small):
         method="cma",
         max_evaluations=16,
         options=options,
+        start=[1.0, 0.1],  # a late switch-off: measured 451.4 μm, the search's best 371.5 μm
     )
     history = result.history
     first = history.iloc[0]["value"]
-    assert result.value_um <= first
+    assert [history.iloc[0]["T_s"], history.iloc[0]["dT_s"]] == pytest.approx([1.0, 0.1])
+    assert result.value_um < first - 10.0
     assert result.value_um == pytest.approx(history["value"].min())
     best = history.loc[history["value"].idxmin()]
     worst = max(best["R_um[psi=0]"], best["R_um[psi=120]"])
