@@ -315,6 +315,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         try:
             with _DeferredSigint():
+                if os.environ.get("MRSFD_SIGINT_MARKER"):  # for the tests: from here on, a
+                    os.write(2, b"mrsfd: SIGINT handled\n")  # signal is surely handled
                 import pandas  # noqa: F401 (a signal inside its C import is an ImportError)
 
                 import mrsfd.config  # noqa: F401 (NumPy and the core)
@@ -1328,7 +1330,16 @@ def _sweep_summary(rows: Any, args: argparse.Namespace, engine: str) -> dict[str
         "failures": {str(k): int(v) for k, v in failures.items()},
         "best": best,
         "fingerprint": rows.attrs["fingerprint"],
+        "workers": _sweep_workers(rows.attrs.get("computed_by", {})),
     }
+
+
+def _sweep_workers(computed_by: dict[int, tuple[str, int]]) -> list[dict[str, Any]]:
+    """Where this run's chunks were computed: one entry per worker (address, or "local")."""
+    chunks: dict[tuple[str, int], int] = {}
+    for where in computed_by.values():
+        chunks[tuple(where)] = chunks.get(tuple(where), 0) + 1
+    return [{"worker": w, "pid": pid, "chunks": n} for (w, pid), n in sorted(chunks.items())]
 
 
 def _plain(value: Any) -> Any:
@@ -1338,10 +1349,11 @@ def _plain(value: Any) -> Any:
 def _human_sweep_summary(s: dict[str, Any]) -> str:
     um = _micro() + "m"
     rate = f", {s['points_per_s']:.1f} points/s" if s["points_per_s"] else ""
+    on = f" on {len(s['workers'])} workers" if s["engine"] == "dask" else ""
     lines = [
         f"sweep: {s['points']} points ({s['design']} over {', '.join(s['params'])}) in {s['out']}",
         f"computed {s['computed']} points in {s['wall_time_s']:.2f} s{rate} ({s['engine']} "
-        f"engine); {s['from_earlier_runs']} from earlier runs",
+        f"engine{on}); {s['from_earlier_runs']} from earlier runs",
     ]
     failed = ", ".join(f"{n} {name}" for name, n in s["failures"].items())
     lines.append(f"failures: {failed or 'none'}")

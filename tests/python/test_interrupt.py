@@ -108,23 +108,57 @@ def test_an_interrupted_phase_sweep_prints_the_phases_it_finished(capsys, monkey
 
 
 #: A child that says when the interpreter's own start-up is over (and the package's empty
-#: __init__ is loaded), then runs the command: the delays below count from there.
+#: __init__ is loaded), then runs the command; with MRSFD_SIGINT_MARKER set, ``main`` says
+#: when its handler is in place (the marker line, on stderr).
 START_UP_SCRIPT = (
     "import os, sys, mrsfd; os.write(2, b'ready\\n'); from mrsfd.cli import main; sys.exit(main())"
 )
+MARKER = "mrsfd: SIGINT handled\n"
+
+
+def _start_up(start):
+    env = {k: v for k, v in os.environ.items() if k != "MRSFD_TRACEBACK"}
+    process = start(
+        [sys.executable, "-c", START_UP_SCRIPT, *LONG_COMMANDS["optimize"]],
+        env={**env, "MRSFD_SIGINT_MARKER": "1"},
+    )
+    assert process.stderr.readline() == "ready\n"
+    return process
 
 
 def test_sigint_during_start_up_never_prints_a_traceback(sigint_child):
-    """From the first line of ``mrsfd.cli`` Ctrl-C is handled: during the imports (NumPy,
-    pandas, the core load inside ``main``), and after."""
-    for after_s in (0.03, 0.05, 0.08, 0.1, 0.15, 0.2, 0.3, 0.4, 0.6):
-        process = sigint_child([sys.executable, "-c", START_UP_SCRIPT, *LONG_COMMANDS["optimize"]])
-        assert process.stderr.readline() == "ready\n"
+    """Once ``main`` has its handler (the marker), Ctrl-C is handled: during the imports
+    (NumPy, pandas, the core load inside ``main``), and after. Deterministic: each signal is
+    sent a fixed delay after the marker, not after a guess of how long the imports take."""
+    for after_s in (0.0, 0.01, 0.03, 0.05, 0.1, 0.2, 0.4, 0.6):
+        process = _start_up(sigint_child)
+        assert process.stderr.readline() == MARKER
         time.sleep(after_s)
         process.send_signal(signal.SIGINT)
-        _, err = process.communicate(timeout=30)
+        out, err = process.communicate(timeout=30)
         assert process.returncode == 130, (after_s, process.returncode, err)
         _assert_one_line(err)
+        assert out == ""
+
+
+def test_sigint_before_the_handler_still_stops_the_command_at_once(sigint_child):
+    """Before the marker (the interpreter, ``import mrsfd.cli``, the step into ``main``) what
+    can be promised is Python's own Ctrl-C: the process ends at once, by SIGINT (-2, which a
+    shell shows as 130) or with 130 and the one line if ``mrsfd.cli``'s deferral took it, never
+    running the command. Only there can Python's KeyboardInterrupt traceback appear."""
+    for after_s in (0.0, 0.005, 0.02):
+        process = _start_up(sigint_child)
+        time.sleep(after_s)
+        sent = time.perf_counter()
+        process.send_signal(signal.SIGINT)
+        out, err = process.communicate(timeout=30)
+        assert time.perf_counter() - sent < EXIT_BOUND_S + 1.0  # the imports may still finish
+        assert process.returncode in (130, -signal.SIGINT), (after_s, process.returncode, err)
+        assert out == ""
+        if process.returncode == 130:
+            _assert_one_line(err.replace(MARKER, ""))
+        else:
+            assert err.rstrip().endswith("KeyboardInterrupt"), err
 
 
 BATCH_SCRIPT = textwrap.dedent(
