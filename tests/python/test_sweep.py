@@ -64,10 +64,16 @@ def test_dask_and_local_engines_give_the_same_rows_bitwise(dask_client, tmp_path
     done = [e.done for e in events]
     assert done[0] == 0 and sorted(np.diff(done)) == [2, 3, 3]  # chunks of 3, 3, 2 points
     assert events[-1].computed == 8 and events[-1].points == 8
+    assert set(local.attrs["computed_by"].values()) == {("local", os.getpid())}
     # Another chunk size, two worker processes with one core thread each, through Parquet.
     remote = mrsfd.sweep(
         SMALL, engine="dask", client=dask_client, chunk_size=2, out=tmp_path / "d.parquet"
     )
+    # Every chunk ran in a worker process of the cluster (not here: no silent fallback).
+    workers = dask_client.run(os.getpid)
+    assert sorted(remote.attrs["computed_by"]) == [0, 1, 2, 3]
+    for worker, pid in remote.attrs["computed_by"].values():
+        assert workers.get(worker) == pid != os.getpid()
     one_chunk = mrsfd.sweep(SMALL, chunk_size=8)
     for other in (remote, one_chunk):
         pd.testing.assert_frame_equal(_pure(other), _pure(local), check_exact=True)
@@ -76,6 +82,69 @@ def test_dask_and_local_engines_give_the_same_rows_bitwise(dask_client, tmp_path
     # Grid order: the first parameter varies slowest.
     assert local["psi"].tolist() == [0.0] * 4 + [240.0] * 4
     assert local["dT"].tolist()[:2] == [0.2, 0.6]
+
+
+def test_the_command_runs_on_a_scheduler_and_on_a_local_cluster(dask_client, tmp_path, capsys):
+    config = _short_base(tmp_path)
+    argv = ["--param", "T=10.5,10.7", "--param", "dT=0.2,0.6", "--config", str(config)]
+    reference = mrsfd.sweep({"T": "10.5,10.7", "dT": "0.2,0.6"}, config=mrsfd.load_config(config))
+    address = dask_client.scheduler.address
+    cluster = dask_client.run(os.getpid)  # worker address -> process id
+    remote = _sweep_json(
+        [*argv, "--scheduler", address, "--chunk-size", "1", "--out", str(tmp_path / "s")], capsys
+    )
+    assert remote["engine"] == "dask" and remote["computed"] == 4
+    assert sum(w["chunks"] for w in remote["workers"]) == 4
+    assert all(cluster.get(w["worker"]) == w["pid"] != os.getpid() for w in remote["workers"])
+    local = _sweep_json(
+        [*argv, "--dask-local", "1", "--chunk-size", "2", "--out", str(tmp_path / "l")], capsys
+    )
+    assert local["engine"] == "dask" and sum(w["chunks"] for w in local["workers"]) == 2
+    for w in local["workers"]:  # worker processes of their own, started and stopped here
+        assert w["worker"].startswith("tcp://") and w["worker"] not in cluster
+        assert w["pid"] != os.getpid() and w["pid"] not in cluster.values()
+    for out in ("s", "l"):
+        rows = read_sweep(tmp_path / out)
+        pd.testing.assert_frame_equal(_pure(rows), _pure(reference), check_exact=True)
+
+
+def test_a_worker_killed_mid_study_loses_and_repeats_nothing(dask_client, tmp_path):
+    params = {"psi": "0,240", "T": "10.4:10.8:3", "dT": "0.2,0.6"}
+    config = mrsfd.load_config(_short_base(tmp_path))
+    reference = mrsfd.sweep(params, config=config)
+    pids = dask_client.run(os.getpid)
+    killed: dict = {}
+
+    def kill(progress):  # as the first chunk comes back, SIGKILL a worker with chunks to do
+        if progress.done == 0 or killed:
+            return
+        deadline = time.monotonic() + 10
+        while not (busy := {w: k for w, k in dask_client.processing().items() if k}):
+            assert time.monotonic() < deadline, "no chunk left in flight to lose"
+            time.sleep(0.005)
+        worker = sorted(busy)[0]
+        killed.update(worker=worker, pid=pids[worker], keys=list(busy[worker]))
+        os.kill(pids[worker], signal.SIGKILL)
+
+    try:
+        rows = mrsfd.sweep(
+            params,
+            config=config,
+            engine="dask",
+            client=dask_client,
+            chunk_size=1,
+            out=tmp_path / "k.parquet",
+            on_progress=kill,
+        )
+    finally:
+        dask_client.wait_for_workers(2, timeout=60)  # the nanny starts it again
+    assert killed and killed["pid"] not in dask_client.run(os.getpid).values()
+    # Every point once, as if nothing had happened; the lost chunks were computed elsewhere.
+    pd.testing.assert_frame_equal(_pure(rows), _pure(reference), check_exact=True)
+    computed_by = rows.attrs["computed_by"]
+    assert sorted(computed_by) == list(range(12)) and rows.attrs["computed"] == 12
+    lost = [int(str(key).rsplit("-", 1)[1]) for key in killed["keys"]]
+    assert lost and all(computed_by[i][1] != killed["pid"] for i in lost)
 
 
 def test_configs_and_chunks_pickle():

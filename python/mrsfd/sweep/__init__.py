@@ -112,7 +112,9 @@ def sweep(
         whole run), ``time_of_max_run_s``, ``min_film_thickness_um``, ``time_of_min_film_s``,
         the solver statistics, ``status`` (0 ok, 1 invalid input, 2 contact, 3 solver failure),
         ``status_name`` and ``error``. ``attrs`` hold the study's ``study`` definition,
-        ``fingerprint``, ``computed`` (points run now) and ``wall_time_s``.
+        ``fingerprint``, ``computed`` (points run now), ``wall_time_s`` and ``computed_by``
+        (chunk index -> (worker, process id) for each chunk run now; the worker is
+        ``"local"`` for this process, a worker's address on Dask).
 
     Raises
     ------
@@ -194,7 +196,11 @@ def run_study(
         error.partial = rows
         raise error from None
     rows = _rows(store, frames, study, out)
-    rows.attrs.update(computed=computed, wall_time_s=time.perf_counter() - started)
+    rows.attrs.update(
+        computed=computed,
+        wall_time_s=time.perf_counter() - started,
+        computed_by=dict(sorted(executor.computed_by.items())),
+    )
     return rows
 
 

@@ -1,7 +1,8 @@
 """Where the chunks of a sweep run: in this process through the core's batch (``local``), or
 as futures on a Dask cluster (``dask``). Either way a chunk is the same pure function,
 :func:`run_chunk`, of the base configuration, the parameters and the chunk's points, so both
-engines give the same rows to the bit.
+engines give the same rows to the bit. Each engine records where it computed each chunk
+(``computed_by``: chunk -> (worker, process id); the worker is ``"local"`` in this process).
 """
 
 from __future__ import annotations
@@ -154,6 +155,7 @@ class LocalEngine:
 
     def __init__(self, in_flight: int = 2) -> None:
         self.in_flight = in_flight
+        self.computed_by: dict[int, tuple[str, int]] = {}
 
     def run(
         self, base: Config, parameters: Sequence[Parameter], chunks: Sequence[Chunk], key: str
@@ -177,6 +179,7 @@ class LocalEngine:
                 for future in sorted(done, key=pending.__getitem__):
                     index = pending.pop(future)
                     table = future.result()
+                    self.computed_by[index] = ("local", os.getpid())
                     submit()
                     yield index, table
         finally:
@@ -193,6 +196,7 @@ class DaskEngine:
 
     def __init__(self, client: Any) -> None:
         self.client = client
+        self.computed_by: dict[int, tuple[str, int]] = {}
 
     @property
     def workers(self) -> int:
@@ -205,20 +209,41 @@ class DaskEngine:
 
         pending = {
             self.client.submit(
-                run_chunk, base, tuple(parameters), chunk, key=f"mrsfd-sweep-{key}-{chunk.index}"
+                _run_chunk_on_worker,
+                base,
+                tuple(parameters),
+                chunk,
+                key=f"mrsfd-sweep-{key}-{chunk.index}",
             ): chunk.index
             for chunk in chunks
         }
         try:
             for future in as_completed(list(pending)):
                 index = pending.pop(future)
-                table = future.result()
+                table, worker, pid = future.result()
                 future.release()
+                self.computed_by[index] = (worker, pid)
                 yield index, table
         finally:
             if pending:
                 with contextlib.suppress(Exception):
                     self.client.cancel(list(pending))
+
+
+def _run_chunk_on_worker(
+    base: Config, parameters: Sequence[Parameter], chunk: Chunk
+) -> tuple[pd.DataFrame, str, int]:
+    """:func:`run_chunk` on a Dask worker, with the worker's address and process id: the
+    record that the chunk ran there (a chunk recomputed after its worker died names the
+    worker that finished it)."""
+    table = run_chunk(base, parameters, chunk)
+    try:
+        from distributed import get_worker
+
+        worker = str(get_worker().address)
+    except (ImportError, ValueError):  # pragma: no cover - run outside a worker
+        worker = "local"
+    return table, worker, os.getpid()
 
 
 @contextlib.contextmanager
