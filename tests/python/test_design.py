@@ -3,6 +3,7 @@ API and the `mrsfd design` command. Budgets are tiny: every simulation costs 15-
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -556,3 +557,109 @@ def test_a_speed_law_runs_a_run_down_at_its_own_speeds():
         run.current_a, np.interp(run.omega_rad_s, [170.0, 190.0], [1.0, 0.0]), atol=1e-12
     )
     assert run.current_a[0] == 0.0 and run.current_a[-1] == 1.0
+
+
+# ---- promises of docs/design.md ------------------------------------------------------------------
+
+
+def test_evolution_on_the_linear_family_is_the_articles_optimum_as_mrsfd_optimize():
+    """docs/design.md §5: the evolution method on the linear family ends on the article's
+    optimum (10.4875 s, 0.6125 s), R = 395.109 μm, in 30 evaluations, as mrsfd.optimize
+    (docs/theory/objective.md §3): the same candidates in the same order."""
+    result = mrsfd.design.design("linear", method="evolution")
+    reference = mrsfd.optimize()
+    assert (reference.T_s, reference.dT_s) == pytest.approx((10.4875, 0.6125), abs=1e-12)
+    assert (result.parameters["T_s"], result.parameters["dT_s"]) == pytest.approx(
+        (reference.T_s, reference.dT_s), abs=1e-12
+    )
+    assert result.evaluations == reference.evaluations == 30
+    assert result.termination == reference.termination == "converged"
+    np.testing.assert_allclose(
+        result.history[["T_s", "dT_s"]].to_numpy(),
+        reference.history[["T_s", "dT_s"]].to_numpy(),
+        atol=1e-12,
+    )
+    # The design's runs start a second earlier (9.2 s) on the same settled orbit: 1e-9.
+    assert result.R_um == pytest.approx(reference.R_um, rel=1e-9)
+    assert round(result.R_um, 3) == 395.109
+    assert result.article.R_um == pytest.approx(result.R_um, rel=1e-9)  # the same drop
+
+
+def test_the_quasi_static_start_of_the_speed_family_end_to_end(monkeypatch):
+    """docs/design.md §6 on the article's rotor: I*(ω) over 26 speeds is 1 A at 198 rad/s,
+    0 A from 202 rad/s and 0.25-0.75 A below; reduced to three knots it is the speed family's
+    first candidate, reported on the same footing, R = 629 μm, far above the article's drop."""
+    import mrsfd.response
+
+    responses = []
+    real = mrsfd.response.frequency_response
+
+    def recorded(*args, **kwargs):
+        responses.append(real(*args, **kwargs))
+        return responses[-1]
+
+    monkeypatch.setattr(mrsfd.response, "frequency_response", recorded)
+    result = mrsfd.design.design("speed", knots=3, method="nelder-mead", max_evaluations=1)
+    assert len(responses) == 1
+    envelope = responses[0].envelope
+    w = np.array(envelope["speeds_rad_s"])
+    i = np.array(envelope["current_a"], dtype=float)
+    assert w.tolist() == pytest.approx(np.linspace(150.0, 250.0, 26).tolist())
+    assert i[w == 198.0].tolist() == [1.0]
+    assert np.all(i[w >= 202.0] == 0.0)
+    assert np.all((i[w < 198.0] >= 0.25) & (i[w < 198.0] <= 0.75))
+
+    speeds, currents = reduce_knots(w, i, knots=3, initial_a=1.0)
+    quasi = result.quasi_static
+    assert quasi is not None
+    assert quasi.schedule == mrsfd.SpeedTableCurrent(
+        speed_rad_s=speeds.tolist(), current_a=currents.tolist()
+    )
+    family = make_family("speed", RUN_UP, knots=3)
+    assert result.settings["search"]["start"] == pytest.approx(
+        family.from_knots(speeds, currents).tolist()
+    )
+    first = result.history.iloc[0]
+    assert first["value"] == pytest.approx(quasi.value, rel=1e-9)
+    assert quasi.R_um == pytest.approx(629.0, abs=0.5)
+    alone = mrsfd.simulate(current=quasi.schedule, start_time_s=family.start_time_s, record=False)
+    assert quasi.R_um == pytest.approx(alone.max_radial_displacement_m * 1e6, rel=1e-9)
+    assert quasi.R_um > result.article.R_um + 200.0
+
+
+def test_cli_objective_run_takes_the_peak_after_the_window(tmp_path):
+    """--objective run (docs/design.md §3): with a window that ends before the peak, the value
+    is R over the whole run, not over the window (the window objective's value)."""
+    config = tmp_path / "short_window.toml"
+    article = mrsfd.Config.article()
+    short = dataclasses.replace(article.options, window_s=(10.2, 10.6))
+    config.write_text(article.replace(options=short).to_toml())
+    values = {}
+    for objective in ("window", "run"):
+        done = run(
+            "design",
+            "--family",
+            "linear",
+            "--method",
+            "nelder-mead",
+            "--max-evaluations",
+            "1",
+            "--objective",
+            objective,
+            "--config",
+            str(config),
+            "--json",
+        )
+        assert done.returncode == 0, done.stderr
+        data = json.loads(done.stdout)
+        assert data["settings"]["objective"]["objective"] == objective
+        assert data["settings"]["objective"]["run_to_end"] == (objective == "run")
+        values[objective] = data
+    window, whole = values["window"], values["run"]
+    # The same candidate (the start, 10.7 s and 0.4 s) and its runs to t_end for the report:
+    # measured R 272.23 μm over [10.2, 10.6] s, 409.02 μm over the run.
+    assert window["parameters"] == whole["parameters"]
+    assert window["R_run_um"] == pytest.approx(whole["R_run_um"], rel=1e-12)
+    assert window["R_run_um"] > window["R_um"] + 20.0  # the peak comes after 10.6 s
+    assert window["value"] == pytest.approx(window["R_um"], rel=1e-12)
+    assert whole["value"] == pytest.approx(whole["R_run_um"], rel=1e-12)
