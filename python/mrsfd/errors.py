@@ -22,10 +22,17 @@ schedules and options.
 
 ``Interrupted`` is deliberately not an ``MrsfdError``: ``except Exception`` must not swallow
 Ctrl-C. ``MrsfdWarning`` flags a result that is computed but physically doubtful.
+
+A script that does not catch ``Interrupted`` exits with status 130, as one stopped by Ctrl-C
+does: Python gives that status only to an uncaught ``KeyboardInterrupt`` of exactly that class
+(it compares the type, not ``isinstance``), so this module wraps ``sys.excepthook`` to end such
+a script with ``SystemExit(130)`` after the usual traceback; the interactive interpreter goes
+on as it does after a Ctrl-C.
 """
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 from mrsfd._core import (
@@ -48,6 +55,28 @@ __all__ = [
     "MrsfdWarning",
     "SolverError",
 ]
+
+
+#: 128 + SIGINT, the status of a program stopped by Ctrl-C.
+EXIT_INTERRUPTED = 130
+
+
+def _exit_130_on_interrupted(previous: Any) -> Any:
+    """``sys.excepthook`` that prints as ``previous`` does, then ends a script whose uncaught
+    exception is an ``Interrupted`` with status 130 (Python's own exit path gives it 1)."""
+
+    def hook(kind: type[BaseException], value: BaseException, tb: Any) -> None:
+        previous(kind, value, tb)
+        interactive = sys.flags.interactive or hasattr(sys, "ps1")
+        if issubclass(kind, Interrupted) and not interactive:
+            raise SystemExit(EXIT_INTERRUPTED)  # Python exits here, finalizing as usual
+
+    hook._mrsfd_interrupted = True  # type: ignore[attr-defined]
+    return hook
+
+
+if not getattr(sys.excepthook, "_mrsfd_interrupted", False):
+    sys.excepthook = _exit_130_on_interrupted(sys.excepthook)
 
 
 class InvalidTypeError(InvalidInputError, TypeError):

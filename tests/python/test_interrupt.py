@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import subprocess
 import sys
 import textwrap
 import threading
@@ -190,6 +191,65 @@ def test_sigint_stops_a_batch_and_keeps_the_finished_points(sigint_child):
     counts = json.loads(out)
     assert counts["ok"] > 0 and counts["cancelled"] > 0 and counts["finite"], counts
     assert counts["ok"] + counts["cancelled"] == 4000
+
+
+#: A user's script: says when it calls the core, then is interrupted there, and catches the
+#: Ctrl-C as Python code does (``except KeyboardInterrupt``) unless told not to.
+USER_SCRIPT = textwrap.dedent(
+    """
+    import json, os, sys
+    import numpy as np
+    from mrsfd import evaluate_batch
+    t, dt = np.linspace(10.3, 10.9, 4000), np.full(4000, 0.5)
+    os.write(2, b"calling\\n")
+    if sys.argv[1] == "uncaught":
+        evaluate_batch(start_s=t, duration_s=dt)
+    try:
+        evaluate_batch(start_s=t, duration_s=dt)
+    except KeyboardInterrupt as exc:
+        ok = exc.partial["status"] == 0
+        print(json.dumps({"kind": type(exc).__name__, "ok": int(ok.sum()), "rows": len(ok)}))
+    """
+)
+
+
+def _interrupt_user_script(start, how: str) -> tuple[int, str, str]:
+    process = start([sys.executable, "-c", USER_SCRIPT, how])
+    assert process.stderr.readline() == "calling\n"
+    time.sleep(1.0)  # inside the core: the batch lasts about 10 s
+    assert process.poll() is None
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=30)
+    return process.returncode, out, err
+
+
+def test_a_script_that_does_not_catch_interrupted_exits_130(sigint_child):
+    """Python's convention for an interrupted program: the traceback, then status 130 (Python
+    itself would give an uncaught subclass of KeyboardInterrupt status 1)."""
+    code, out, err = _interrupt_user_script(sigint_child, "uncaught")
+    assert code == 130, err
+    assert out == ""
+    assert err.rstrip().splitlines()[-1].startswith("mrsfd._core.Interrupted: interrupted"), err
+
+
+def test_a_script_catches_interrupted_as_keyboard_interrupt_with_the_finished_points(
+    sigint_child,
+):
+    code, out, err = _interrupt_user_script(sigint_child, "caught")
+    assert code == 0, err
+    result = json.loads(out)
+    assert result["kind"] == "Interrupted" and result["rows"] == 4000
+    assert 0 < result["ok"] < 4000
+
+
+def test_the_interactive_interpreter_goes_on_after_an_uncaught_interrupted(sigint_child):
+    process = sigint_child(
+        [sys.executable, "-i", "-c", "import mrsfd; raise mrsfd.Interrupted('stopped')"],
+        stdin=subprocess.PIPE,
+    )
+    out, err = process.communicate("print('still here')\n", timeout=60)
+    assert "still here" in out and "Interrupted: stopped" in err
+    assert process.returncode == 0
 
 
 # The API in this process: a timer raises SIGINT in the main thread, as Ctrl-C would.
