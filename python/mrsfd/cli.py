@@ -1204,6 +1204,16 @@ def _sweep(args: argparse.Namespace) -> None:
     with contextlib.ExitStack() as stack:
         client = _dask_client(args, stack)
         bar = stack.enter_context(_SweepBar(sys.stdout.isatty() and not args.json))
+
+        told: list[str] = []
+
+        def progress(event: Any) -> None:  # a damaged part is named once, before any work
+            for message in event.damaged:
+                if message not in told:
+                    told.append(message)
+                    print(f"mrsfd: {message}: computing its chunk again", file=sys.stderr)
+            bar.event(event)
+
         try:
             rows = run_study(
                 Study(design),
@@ -1211,7 +1221,7 @@ def _sweep(args: argparse.Namespace) -> None:
                 client=client,
                 out=args.out,
                 chunk_size=args.chunk_size,
-                on_progress=bar.event,
+                on_progress=progress,
             )
         except OSError as exc:
             where = exc.filename or args.out

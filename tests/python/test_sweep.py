@@ -342,6 +342,114 @@ def test_resume_after_sigkill_computes_only_the_missing_chunks(tmp_path, capsys)
     pd.testing.assert_frame_equal(_pure(rows), _pure(whole), check_exact=True)
 
 
+#: Four short points in four chunks (with ``--config`` of :func:`_short_base`).
+FOUR = ["--param", "T=10.5,10.7", "--param", "dT=0.2,0.6", "--chunk-size", "1"]
+
+
+def test_a_damaged_part_is_named_and_computed_again(tmp_path, capsys):
+    out = tmp_path / "damaged.parquet"
+    argv = [*FOUR, "--config", str(_short_base(tmp_path)), "--out", str(out)]
+    assert main(["sweep", *argv]) == 0
+    capsys.readouterr()
+    whole = read_sweep(out)
+    parts = sorted(out.glob("part-*.parquet"))
+    assert len(parts) == 4
+    # A part cut short (its footer lost), and a part holding another chunk's rows.
+    parts[1].write_bytes(parts[1].read_bytes()[:300])
+    parts[2].write_bytes(parts[0].read_bytes())
+    kept = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in (parts[0], parts[3])}
+    picture = tmp_path / "l.png"
+    assert main(["landscape", str(out), "--plot", str(picture)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and f"{parts[1]} is damaged (ArrowInvalid: " in err[0], err
+    assert "run the same sweep again" in err[0] and not picture.exists()
+
+    assert main(["sweep", *argv, "--json"]) == 0
+    captured = capsys.readouterr()
+    again, err = json.loads(captured.out), captured.err.splitlines()
+    assert len(err) == 2, err
+    assert err[0].startswith(f"mrsfd: {parts[1]} does not read back (ArrowInvalid: ")
+    assert err[1] == (
+        f"mrsfd: {parts[2]} does not read back (it does not hold the points of chunk 2 of "
+        "this study): computing its chunk again"
+    )
+    assert (again["computed"], again["from_earlier_runs"]) == (2, 2)
+    assert {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in (parts[0], parts[3])} == kept
+    pd.testing.assert_frame_equal(_pure(read_sweep(out)), _pure(whole), check_exact=True)
+    assert main(["landscape", str(out), "--plot", str(picture)]) == 0
+    assert picture.exists() and capsys.readouterr().err == ""
+
+
+def test_links_planted_in_the_output_are_never_written_through(tmp_path):
+    config = mrsfd.load_config(_short_base(tmp_path))
+    params = {"T": "10.5,10.7"}
+    out = tmp_path / "linked.parquet"
+    out.mkdir()
+    outside = {name: tmp_path / f"outside-{name}" for name in ("study", "part")}
+    for victim in outside.values():
+        victim.write_bytes(b"not yours")
+
+    def plant() -> list[Path]:  # the names of temporary files, as links to files outside
+        links = []
+        for pid in (os.getpid(), os.getpid() + 1):
+            for name, target in (
+                (f"._study.json.{pid}.tmp", "study"),
+                (f".part-00000.parquet.{pid}.tmp", "part"),
+            ):
+                (out / name).symlink_to(outside[target])
+                links.append(out / name)
+        return links
+
+    links = plant()
+    first = mrsfd.sweep(params, config=config, out=out, chunk_size=1)
+    assert len(first) == 2 and (first["status"] == 0).all()
+    for victim in outside.values():
+        assert victim.read_bytes() == b"not yours"
+    (out / "part-00000.parquet").unlink()
+    for link in links:  # planted again for the resume (a new sweep leaves them alone)
+        link.unlink()
+    plant()
+    again = mrsfd.sweep(params, config=config, out=out, chunk_size=1)  # a resume
+    assert again.attrs["computed"] == 1
+    for victim in outside.values():
+        assert victim.read_bytes() == b"not yours"
+    for entry in out.iterdir():
+        assert not entry.is_symlink(), entry  # resuming removed the links, wrote none
+    pd.testing.assert_frame_equal(_pure(again), _pure(first), check_exact=True)
+
+
+def test_two_sweeps_into_one_folder_from_two_threads(tmp_path):
+    import threading
+
+    config = mrsfd.load_config(_short_base(tmp_path))
+    params = {"T": "10.5,10.7", "dT": "0.2,0.6"}
+    reference = mrsfd.sweep(params, config=config)
+    out = tmp_path / "shared.parquet"
+    start = threading.Barrier(2)
+    results: dict[int, object] = {}
+
+    def run(k: int) -> None:
+        start.wait()
+        try:
+            results[k] = mrsfd.sweep(params, config=config, out=out, chunk_size=1)
+        except BaseException as exc:  # noqa: BLE001 - reported below
+            results[k] = exc
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(2)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(timeout=120)
+    for k in range(2):
+        rows = results[k]
+        assert isinstance(rows, pd.DataFrame), repr(rows)
+        pd.testing.assert_frame_equal(_pure(rows), _pure(reference), check_exact=True)
+    assert sorted(p.name for p in out.iterdir()) == [
+        "_study.json",
+        *(f"part-{i:05d}.parquet" for i in range(4)),
+    ]
+
+
 def test_the_landscape_command_writes_pictures(tmp_path, capsys):
     out = str(tmp_path / "land.parquet")
     argv = ["--param", "T=10.5:10.7:3", "--param", "dT=0.3,0.6", "--param", "psi=0,240"]

@@ -11,7 +11,8 @@ Parameters are named as in the TOML (``rotor.unbalance_eccentricity_m``, ``speed
 ``damper.clearance_m``, ...) or by the aliases ``T``, ``dT``, ``psi``
 (:mod:`mrsfd.sweep.params`); the designs are in :mod:`mrsfd.sweep.design`. With ``out`` the rows
 go to a Parquet dataset chunk by chunk (:mod:`mrsfd.sweep.store`): the same call again computes
-only what is missing, and an output that holds another study is refused. The chunks run in this
+only what is missing (and a part that does not read back), and an output that holds another
+study is refused. The chunks run in this
 process on all cores (``engine="local"``) or on a Dask cluster (``engine="dask"``,
 :mod:`mrsfd.sweep.engines`). A point that fails is a row with its ``status`` and ``error``; the
 sweep goes on. Ctrl-C raises :class:`mrsfd.Interrupted` whose ``partial`` holds the finished
@@ -61,6 +62,9 @@ class SweepProgress:
     failed: int
     #: Seconds since this run started.
     elapsed_s: float
+    #: Parts of an earlier run that did not read back (each message names the file and
+    #: why): their chunks are computed again in this run.
+    damaged: tuple[str, ...] = ()
 
 
 def sweep(
@@ -114,7 +118,8 @@ def sweep(
         ``status_name`` and ``error``. ``attrs`` hold the study's ``study`` definition,
         ``fingerprint``, ``computed`` (points run now), ``wall_time_s`` and ``computed_by``
         (chunk index -> (worker, process id) for each chunk run now; the worker is
-        ``"local"`` for this process, a worker's address on Dask).
+        ``"local"`` for this process, a worker's address on Dask) and ``damaged`` (the parts
+        of ``out`` that did not read back and were computed again, each message naming one).
 
     Raises
     ------
@@ -165,10 +170,12 @@ def run_study(
     else:
         layout = chunk_size or default
     chunks = chunks_of(design, layout)
-    finished = store.finished() if store is not None else set()
+    finished, failed = set(), 0
+    if store is not None:  # each part read back: one that does not is computed again
+        finished, failed = store.scan({c.index: c.points for c in chunks})
+    damaged = tuple(store.damaged.values()) if store is not None else ()
     todo = [c for c in chunks if c.index not in finished]
     done = sum(len(c.points) for c in chunks if c.index in finished)
-    failed = _failed_before(out) if store is not None and finished else 0
     frames: list[pd.DataFrame] = []
     computed = 0
     started = time.perf_counter()
@@ -176,7 +183,7 @@ def run_study(
     def report() -> None:
         if on_progress is not None:
             elapsed = time.perf_counter() - started
-            on_progress(SweepProgress(design.size, done, computed, failed, elapsed))
+            on_progress(SweepProgress(design.size, done, computed, failed, elapsed, damaged))
 
     report()
     results = executor.run(design.base, design.parameters, todo, study.fingerprint[:16])
@@ -200,6 +207,7 @@ def run_study(
         computed=computed,
         wall_time_s=time.perf_counter() - started,
         computed_by=dict(sorted(executor.computed_by.items())),
+        damaged=list(damaged),
     )
     return rows
 
@@ -236,16 +244,11 @@ def _keep(
         frames.append(table)
 
 
-def _failed_before(out: Any) -> int:
-    rows = read_sweep(out)
-    return int((rows["status"] != 0).sum()) if "status" in rows else 0
-
-
 def _rows(
     store: SweepStore | None, frames: list[pd.DataFrame], study: Study, out: Any
 ) -> pd.DataFrame:
     if store is not None:
-        return read_sweep(out)
+        return store.read()
     if frames:
         rows = pd.concat(frames, ignore_index=True).sort_values("point", kind="stable")
         rows = rows.reset_index(drop=True)
