@@ -1171,6 +1171,8 @@ def _sweep(args: argparse.Namespace) -> None:
     from mrsfd.sweep.design import Design
     from mrsfd.sweep.study import Study, load_study
 
+    if not args.out.strip():  # '' would be the current folder
+        raise UsageError("--out is empty: give the dataset's folder, e.g. --out study.parquet")
     params: dict[str, Any] = {}
     settings: dict[str, Any] = {"design": None, "samples": None, "seed": None}
     config = None
@@ -1238,7 +1240,7 @@ def _dask_client(args: argparse.Namespace, stack: Any) -> Any:
     if args.scheduler is None and args.dask_local is None:
         return None
     try:
-        from distributed import Client
+        import distributed  # noqa: F401
     except ImportError as exc:
         raise ImportError(
             "--scheduler and --dask-local need dask.distributed: pip install 'dask[distributed]'"
@@ -1247,10 +1249,12 @@ def _dask_client(args: argparse.Namespace, stack: Any) -> Any:
         from mrsfd.sweep.engines import local_cluster
 
         return stack.enter_context(local_cluster(args.dask_local))
-    try:
-        return stack.enter_context(Client(args.scheduler, timeout="10s"))
+    from mrsfd.sweep.engines import connect_scheduler
+
+    try:  # the form checked, the connection and Dask's handshake bounded
+        return stack.enter_context(connect_scheduler(args.scheduler, name="--scheduler"))
     except (OSError, TimeoutError) as exc:
-        raise OutputError(f"cannot reach the Dask scheduler at {args.scheduler}: {exc}") from None
+        raise OutputError(f"--scheduler: {exc}") from None
 
 
 class _SweepBar:

@@ -450,6 +450,91 @@ def test_two_sweeps_into_one_folder_from_two_threads(tmp_path):
     ]
 
 
+def _one_error_line(capsys) -> str:
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("mrsfd: "), captured.err
+    return lines[0]
+
+
+def test_the_landscape_of_a_study_without_rows_says_so(tmp_path, capsys):
+    out = tmp_path / "empty.parquet"
+
+    def stop(progress):  # Ctrl-C before the first chunk comes back
+        raise KeyboardInterrupt
+
+    with pytest.raises((KeyboardInterrupt, mrsfd.Interrupted)):
+        mrsfd.sweep(SMALL, out=out, on_progress=stop)
+    assert len(read_sweep(out)) == 0
+    assert main(["landscape", str(out), "--plot", str(tmp_path / "l.png")]) == 2
+    line = _one_error_line(capsys)
+    assert "the study holds no rows yet (0 of 8 points computed)" in line, line
+    assert "no parameter" not in line
+
+
+@pytest.mark.parametrize(
+    "address", ["not an address!", "tcp://127.0.0.1", "tcp://127.0.0.1:99999", "http://h:8786"]
+)
+def test_a_malformed_scheduler_address_is_named(address, tmp_path, capsys):
+    argv = ["sweep", *FOUR, "--scheduler", address, "--out", str(tmp_path / "s")]
+    assert main(argv) == 2
+    line = _one_error_line(capsys)
+    assert line == (
+        f"mrsfd: error: invalid --scheduler {address!r} (expected tcp://HOST:PORT, e.g. "
+        "tcp://127.0.0.1:8786)"
+    )
+    assert not (tmp_path / "s").exists()
+
+
+def test_a_listener_that_is_not_a_scheduler_is_named_in_bounded_time(tmp_path, capsys, monkeypatch):
+    import http.server
+    import socket
+    import threading
+
+    import mrsfd.sweep.engines
+
+    pytest.importorskip("distributed")
+    monkeypatch.setattr(mrsfd.sweep.engines, "CONNECT_TIMEOUT_S", 1.0)
+
+    class Quiet(http.server.BaseHTTPRequestHandler):
+        def log_message(self, *args):  # not on the test's stderr
+            pass
+
+    http_server = http.server.HTTPServer(("127.0.0.1", 0), Quiet)
+    threading.Thread(target=http_server.serve_forever, daemon=True).start()
+    silent = socket.create_server(("127.0.0.1", 0))  # accepts (the kernel does), never speaks
+    try:
+        for port, what in (
+            (http_server.server_port, "an HTTP server listens there (a dashboard?)"),
+            (silent.getsockname()[1], "something accepts connections there but does not"),
+        ):
+            address = f"tcp://127.0.0.1:{port}"
+            started = time.monotonic()
+            argv = ["sweep", *FOUR, "--scheduler", address, "--out", str(tmp_path / "s")]
+            assert main(argv) == 1
+            assert time.monotonic() - started < 8  # 1 s for Dask's handshake, 2 s for HTTP
+            line = _one_error_line(capsys)
+            assert line.startswith(f"mrsfd: error: --scheduler: no Dask scheduler at {address}")
+            assert what in line and "handshake got no answer within 1 s" in line, line
+    finally:
+        http_server.shutdown()
+        http_server.server_close()
+        silent.close()
+    assert not (tmp_path / "s").exists()
+
+
+def test_an_empty_out_is_refused_by_name(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["sweep", *FOUR, "--out", ""]) == 2
+    line = _one_error_line(capsys)
+    assert (
+        line == "mrsfd: error: --out is empty: give the dataset's folder, e.g. --out study.parquet"
+    )
+    with pytest.raises(mrsfd.InvalidInputError, match="invalid out: ''"):
+        mrsfd.sweep(SMALL, out="")
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_the_landscape_command_writes_pictures(tmp_path, capsys):
     out = str(tmp_path / "land.parquet")
     argv = ["--param", "T=10.5:10.7:3", "--param", "dT=0.3,0.6", "--param", "psi=0,240"]

@@ -158,6 +158,8 @@ def run_study(
     design = study.design
     default = default_chunk_size(design.size, executor.workers)
     store = None
+    if isinstance(out, str) and not out.strip():  # Path('') is the current folder
+        raise InvalidInputError("invalid out: '' (allowed: the dataset's folder, e.g. 's.parquet')")
     if out is not None:
         store = SweepStore(
             out,

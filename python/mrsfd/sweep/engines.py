@@ -10,7 +10,9 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import re
 import signal
+import socket
 import sys
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
@@ -32,9 +34,11 @@ __all__ = [
     "DaskEngine",
     "LocalEngine",
     "chunks_of",
+    "connect_scheduler",
     "default_chunk_size",
     "local_cluster",
     "run_chunk",
+    "scheduler_address",
 ]
 
 #: The columns of ``mrsfd.batch.run_batch`` and their types (kept the same in every part);
@@ -244,6 +248,92 @@ def _run_chunk_on_worker(
     except (ImportError, ValueError):  # pragma: no cover - run outside a worker
         worker = "local"
     return table, worker, os.getpid()
+
+
+#: The form of a scheduler's address, for messages.
+SCHEDULER_FORM = "tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786"
+#: Seconds to connect to a scheduler and complete Dask's handshake (each).
+CONNECT_TIMEOUT_S = 10.0
+_ADDRESS = re.compile(r"(?:(tcp|tls|ws|wss)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})")
+
+
+def scheduler_address(text: Any, name: str = "scheduler") -> str:
+    """``text`` as a Dask scheduler's address (``tcp://`` when no protocol is given);
+    InvalidInputError naming ``name`` and the expected form otherwise."""
+    match = _ADDRESS.fullmatch(text.strip()) if isinstance(text, str) else None
+    if match is None or not 1 <= int(match.group(3)) <= 65535:
+        raise InvalidInputError(f"invalid {name} {text!r} (expected {SCHEDULER_FORM})")
+    protocol, host, port = match.group(1) or "tcp", match.group(2), int(match.group(3))
+    return f"{protocol}://{host}:{port}"
+
+
+def connect_scheduler(
+    address: str, *, timeout_s: float | None = None, name: str = "scheduler"
+) -> Any:
+    """A ``distributed.Client`` of the Dask scheduler at ``address``. Connecting, Dask's
+    handshake and the scheduler's answer are each bounded by ``timeout_s`` (None:
+    :data:`CONNECT_TIMEOUT_S`; Dask's own connect
+    timeout does not cover a listener that accepts and then says nothing, as an HTTP server
+    does): ConnectionError saying what was found there otherwise."""
+    from distributed import Client
+
+    address = scheduler_address(address, name)
+    timeout_s = CONNECT_TIMEOUT_S if timeout_s is None else timeout_s
+    kind = _identify(address, timeout_s)
+    if kind != "Scheduler":
+        raise ConnectionError(
+            f"{address} is a Dask {kind}, not a scheduler: give the scheduler's address "
+            f"(its log's 'Scheduler at: tcp://...')"
+        )
+    return Client(address, timeout=f"{timeout_s}s")
+
+
+def _identify(address: str, timeout_s: float) -> str:
+    """What answers at ``address``: the ``type`` of Dask's identity reply ("Scheduler",
+    "Worker", ...); ConnectionError when nothing does, in time."""
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def probe() -> Any:
+        comm = await asyncio.wait_for(connect(address, timeout=timeout_s), timeout_s)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await asyncio.wait_for(comm.read(), timeout_s)
+        finally:
+            await comm.close()
+
+    with ThreadPoolExecutor(1) as pool:  # its own event loop, whatever runs in this thread
+        try:
+            reply = pool.submit(asyncio.run, probe()).result()
+        except (TimeoutError, asyncio.TimeoutError):
+            raise ConnectionError(_silent_listener(address, timeout_s)) from None
+        except OSError as exc:
+            raise ConnectionError(
+                f"cannot reach a Dask scheduler at {address}: {exc} (is it running?)"
+            ) from None
+    if not isinstance(reply, dict) or not isinstance(reply.get("type"), str):
+        raise ConnectionError(f"{address} answered, but not as a Dask scheduler: {reply!r:.80}")
+    return reply["type"]
+
+
+def _silent_listener(address: str, timeout_s: float) -> str:
+    """The message for an address that did not complete Dask's handshake in time: what
+    listens there, as far as one HTTP request tells."""
+    host, _, port = address.split("://", 1)[1].rpartition(":")
+    what = "nothing answered"
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=2.0) as conn:
+            what = "something accepts connections there but does not speak Dask"
+            conn.sendall(b"HEAD / HTTP/1.0\r\n\r\n")
+            if conn.recv(5) == b"HTTP/":
+                what = "an HTTP server listens there (a dashboard?)"
+    except OSError:
+        pass
+    return (
+        f"no Dask scheduler at {address}: {what} (Dask's handshake got no answer within "
+        f"{timeout_s:g} s; a scheduler's address is {SCHEDULER_FORM}, not its dashboard's)"
+    )
 
 
 @contextlib.contextmanager

@@ -36,6 +36,12 @@ def landscape_table(
     """R (μm, NaN where the run failed) per (panel, x, y): the table, the x and y columns, the
     panel columns and the worst-case columns. The worst case over a parameter is the largest
     R over its values, and failed if any of them failed (a schedule must work for all)."""
+    if len(rows) == 0:
+        points = rows.attrs.get("points")
+        of = f"0 of {points} points computed" if points else "no point computed"
+        raise InvalidInputError(
+            f"the study holds no rows yet ({of}): run the sweep (again) to compute them"
+        )
     columns = _parameter_columns(rows)
     xc, yc = _column(x, columns), _column(y, columns)
     if xc == yc:
