@@ -214,7 +214,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument(
         "--plot",
         metavar="FILE",
-        help="write a PNG: radial displacement, orbit, schedules",
+        help="write an image (its suffix: .png, .pdf, .svg, ...; PNG without one): radial "
+        "displacement, orbit, schedules",
     )
     sim.set_defaults(run=_simulate)
 
@@ -401,6 +402,9 @@ def _config(args: argparse.Namespace) -> Config:
 
 
 def _simulate(args: argparse.Namespace) -> None:
+    from mrsfd.outputs import CSV, image_format, image_suffixes
+
+    _check_outputs(("--csv", args.csv, CSV), ("--plot", args.plot, image_suffixes))
     config = _config(args)
     config = config.replace(speed=_speed(config, args), current=_current(config, args))
     overrides: dict[str, Any] = {"record": True}
@@ -410,14 +414,18 @@ def _simulate(args: argparse.Namespace) -> None:
         overrides["t_end_s"] = args.t_end
     result = config.simulate(**overrides)
 
+    writes = []
     if args.csv:
-        _write(args.csv, "the CSV", lambda: result.to_dataframe().to_csv(args.csv, index=False))
+        writes.append(("--csv", args.csv, lambda f: result.to_dataframe().to_csv(f, index=False)))
     if args.plot:
-        _write(args.plot, "the plot", lambda: _write_plot(result, args.plot))
+        fmt = image_format(args.plot)
+        writes.append(("--plot", args.plot, lambda f: _write_plot(result, f, fmt)))
+    failed = _write_outputs(writes)
     if args.json:
         print(json.dumps(result.summary()))
     else:
         print(_human_summary(result))
+    _raise_unwritten(failed)
 
 
 def _speed(config: Config, args: argparse.Namespace) -> Any:
@@ -465,6 +473,27 @@ def _pair(args: argparse.Namespace, name: str) -> tuple[float, float] | None:
     return (start, duration)
 
 
+def _check_outputs(*outputs: tuple[str, str | None, Any]) -> None:
+    """Every output path (flag, path, suffixes) checked before any work: the folder exists and
+    takes a file, the suffix is a format we write (``mrsfd.outputs``; exit 1 if not)."""
+    from mrsfd.outputs import check_outputs
+
+    check_outputs(*outputs)
+
+
+def _write_outputs(writes: Sequence[tuple[str, str, Callable[[str], object]]]) -> list[str]:
+    """Write each (flag, path, write(name)) atomically; the messages of those that failed."""
+    from mrsfd.outputs import write_outputs
+
+    return write_outputs(writes)
+
+
+def _raise_unwritten(failed: Sequence[str]) -> None:
+    """After the result is printed: name each output that could not be written (exit 1)."""
+    if failed:
+        raise OutputError("; ".join(failed) + " (the result is printed above)")
+
+
 def _write(path: str, what: str, write: Callable[[], object]) -> None:
     try:
         write()
@@ -473,7 +502,7 @@ def _write(path: str, what: str, write: Callable[[], object]) -> None:
         raise OutputError(f"cannot write {what} to {path}: {reason}") from None
 
 
-def _write_plot(result: SimulationResult, path: str) -> None:
+def _write_plot(result: SimulationResult, path: str, fmt: str = "png") -> None:
     try:
         from matplotlib.figure import Figure
     except ImportError as exc:
@@ -481,7 +510,7 @@ def _write_plot(result: SimulationResult, path: str) -> None:
     from mrsfd.plotting import plot_overview
 
     fig = plot_overview(result, fig=Figure(figsize=(11.0, 7.5)))
-    fig.savefig(path, dpi=110, format="png")
+    fig.savefig(path, dpi=110, format=fmt)
 
 
 def _human_summary(result: SimulationResult) -> str:
@@ -519,7 +548,13 @@ def _describe(schedule: Any) -> str:
     kind = data.pop("kind")
     if kind == "table":
         return f"table of {len(data['time_s'])} points"
-    return kind + " " + " ".join(f"{k}={v:g}" for k, v in data.items())
+
+    def value(v: Any) -> str:  # the knots of a pwl or pchip schedule are lists
+        if isinstance(v, (list, tuple)):
+            return "[" + ",".join(value(x) for x in v) + "]"
+        return f"{v:g}" if isinstance(v, (int, float)) else str(v)
+
+    return kind + " " + " ".join(f"{k}={value(v)}" for k, v in data.items())
 
 
 def _micro() -> str:
@@ -1004,8 +1039,10 @@ def _frequency_response(args: argparse.Namespace) -> None:
     import numpy as np
 
     from mrsfd.errors import Interrupted
+    from mrsfd.outputs import CSV, image_format, image_suffixes
     from mrsfd.response import DEFAULT_CURRENTS_A, frequency_response
 
+    _check_outputs(("--csv", args.csv, CSV), ("--plot", args.plot, image_suffixes))
     config = _config(args)
     currents = DEFAULT_CURRENTS_A if args.currents is None else tuple(args.currents)
     start, stop, n = args.speeds if args.speeds is not None else (150.0, 250.0, 101)
@@ -1025,26 +1062,32 @@ def _frequency_response(args: argparse.Namespace) -> None:
         if done is not None and args.json:
             print(json.dumps({**done.to_dict(), "interrupted": True}))
         raise
+    writes = []
     if args.csv:
-        _write(args.csv, "the CSV", lambda: response.to_dataframe().to_csv(args.csv, index=False))
+        writes.append(("--csv", args.csv, lambda f: response.to_dataframe().to_csv(f, index=False)))
     if args.plot:
-        _write(args.plot, "the plot", lambda: _write_response_plot(response, args.plot))
+        fmt = image_format(args.plot)
+        writes.append(("--plot", args.plot, lambda f: _write_response_plot(response, f, fmt)))
+    failed = _write_outputs(writes)
     if args.json:
         print(json.dumps(response.to_dict()))
     else:
         print(_human_response(response))
+    _raise_unwritten(failed)
 
 
-def _write_response_plot(response: Any, path: str) -> None:
+def _write_response_plot(response: Any, path: str, fmt: str = "png") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.0, 4.0), layout="constrained")
-    response.plot(ax)
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    try:
+        response.plot(ax)
+        fig.savefig(path, dpi=150, format=fmt)
+    finally:
+        plt.close(fig)
 
 
 def _human_response(response: Any) -> str:
@@ -1494,7 +1537,9 @@ def _add_design_parser(commands: Any) -> None:
 def _design(args: argparse.Namespace) -> None:
     from mrsfd.design import design
     from mrsfd.errors import Interrupted
+    from mrsfd.outputs import TOML, image_format, image_suffixes
 
+    _check_outputs(("--save", args.save, TOML), ("--plot", args.plot, image_suffixes))
     robust: dict[str, tuple[float, ...]] = {}
     for key, values in args.robust or []:
         if key in robust:
@@ -1529,25 +1574,32 @@ def _design(args: argparse.Namespace) -> None:
         if done is not None and args.json:
             print(json.dumps({**done.to_json_dict(), "interrupted": True}))
         raise
+    writes = []
     if args.save:
-        _write(args.save, "the configuration", lambda: result.save(args.save))
+        toml = result.to_toml()
+        writes.append(("--save", args.save, lambda f: _write_text(f, toml)))
     if args.plot:
-        _write(args.plot, "the plot", lambda: _write_design_plot(result, args.plot))
+        fmt = image_format(args.plot)
+        writes.append(("--plot", args.plot, lambda f: _write_design_plot(result, f, fmt)))
+    failed = _write_outputs(writes)
     if args.json:
         print(json.dumps(result.to_json_dict()))
     else:
         print(_human_design(result))
+    _raise_unwritten(failed)
 
 
-def _write_design_plot(result: Any, path: str) -> None:
+def _write_text(path: str, text: str) -> None:
+    with open(path, "w", encoding="utf-8") as out:
+        out.write(text)
+
+
+def _write_design_plot(result: Any, path: str, fmt: str = "png") -> None:
     try:
         import matplotlib  # noqa: F401
     except ImportError as exc:
         raise ImportError("--plot needs matplotlib: pip install matplotlib") from exc
-    try:
-        result.plot(path)
-    except ValueError as exc:  # matplotlib: an unknown image format
-        raise UsageError(f"--plot {path}: {exc}") from None
+    result.plot().savefig(path, dpi=120, format=fmt)
 
 
 def _human_design(result: Any) -> str:
