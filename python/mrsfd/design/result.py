@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -110,16 +111,12 @@ class DesignResult:
         return self.config.to_toml()
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write ``to_toml()`` atomically (a temporary file, then a rename)."""
-        target = os.fspath(path)
-        temporary = f"{target}.tmp{os.getpid()}"
-        try:
-            with open(temporary, "w", encoding="utf-8") as out:
-                out.write(self.to_toml())
-            os.replace(temporary, target)
-        finally:
-            if os.path.exists(temporary):
-                os.remove(temporary)
+        """Write ``to_toml()`` atomically: a temporary file created exclusively beside ``path``
+        (never through a planted link), then a rename (``mrsfd.outputs.write_atomically``)."""
+        from mrsfd.outputs import write_atomically
+
+        text = self.to_toml()
+        write_atomically(path, lambda name: Path(name).write_text(text, encoding="utf-8"))
 
     def plot(self, path: str | os.PathLike[str] | None = None) -> Figure:
         """The best schedule and its response beside the article's optimum (nominal case);

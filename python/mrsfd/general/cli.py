@@ -205,10 +205,12 @@ def _show(args: argparse.Namespace) -> None:
 
 
 def _simulate(args: argparse.Namespace) -> None:
-    from mrsfd.cli import UsageError
+    from mrsfd.cli import UsageError, _check_outputs
     from mrsfd.general import simulate_rotor
+    from mrsfd.outputs import image_suffixes
     from mrsfd.schedules import ConstantCurrent, LinearCurrentRamp
 
+    _check_outputs(("--plot", args.plot, image_suffixes))
     if (args.drop_start is None) != (args.drop_duration is None):
         raise UsageError("--drop-start and --drop-duration go together")
     amps = 1.0 if args.current is None else args.current
@@ -222,12 +224,9 @@ def _simulate(args: argparse.Namespace) -> None:
         current=current,
         options=_options(args, record=bool(args.plot)),
     )
+    failed = []
     if args.plot:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        ax = result.plot_radial()
-        ax.figure.savefig(args.plot, dpi=120)
+        failed = _write_plot(result, args.plot)
     out = {
         "R_um": result.R_um,
         "output_node": result.output_node,
@@ -246,6 +245,32 @@ def _simulate(args: argparse.Namespace) -> None:
             + ", ".join(f"{k}: {v:.3f}" for k, v in out["R_by_node_um"].items())
             + f" μm; {out['steps']} steps in {out['wall_time_s'] * 1e3:.0f} ms"
         )
+    _raise_unwritten(failed)
+
+
+def _write_plot(result: Any, path: str) -> list[str]:
+    """The radial displacement at the outputs, in the format of ``path``'s suffix (PNG without
+    one); the message if it could not be written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from mrsfd.cli import _write_outputs
+    from mrsfd.outputs import image_format
+
+    figure = result.plot_radial().figure
+    fmt = image_format(path)
+    try:
+        return _write_outputs([("--plot", path, lambda f: figure.savefig(f, dpi=120, format=fmt))])
+    finally:
+        plt.close(figure)
+
+
+def _raise_unwritten(failed: list[str]) -> None:
+    from mrsfd.cli import _raise_unwritten as raise_unwritten
+
+    raise_unwritten(failed)
 
 
 def _optimize(args: argparse.Namespace) -> None:
@@ -268,18 +293,23 @@ def _optimize(args: argparse.Namespace) -> None:
 
 
 def _response(args: argparse.Namespace) -> None:
+    from mrsfd.cli import _check_outputs, _write_outputs
     from mrsfd.general import RotorRunOptions, steady_response_rotor
+    from mrsfd.outputs import CSV
     from mrsfd.schedules import ConstantCurrent
 
+    _check_outputs(("--csv", args.csv, CSV))
     table = steady_response_rotor(
         _model(args),
         args.speeds,
         ConstantCurrent(1.0 if args.current is None else args.current),
         RotorRunOptions(),
     )
+    failed = []
     if args.csv:
-        table.to_csv(args.csv, index=False)
+        failed = _write_outputs([("--csv", args.csv, lambda f: table.to_csv(f, index=False))])
     if args.json:
         print(json.dumps({"rows": table.to_dict(orient="records")}))
     else:
         print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    _raise_unwritten(failed)
