@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from mrsfd import _core
-from mrsfd.errors import Interrupted, InvalidInputError, _of_type
+from mrsfd.errors import Interrupted, InvalidInputError, _as_floats, _as_int, _invalid, _of_type
 from mrsfd.linear import CriticalSpeeds, critical_speeds
 from mrsfd.model import Model
 from mrsfd.simulation import SimulationOptions
@@ -301,14 +301,29 @@ def frequency_response(
         A current or speed outside its range, or speeds not increasing (the message names
         the entry).
     Interrupted
-        Ctrl-C or the token; ``partial`` is a ``FrequencyResponse`` of the orbits finished.
+        Ctrl-C or the token; ``partial`` is a ``FrequencyResponse`` of the orbits finished
+        (its envelope over the speeds they reached).
     """
     model = Model() if model is None else model
     _of_type("model", model, Model)
-    currents_a = tuple(float(c) for c in currents)
-    grid = default_speeds() if speeds is None else np.asarray(speeds, dtype=float)
-    if grid.ndim != 1:
-        raise InvalidInputError(f"invalid speeds: must be one-dimensional, got shape {grid.shape}")
+    # Types and shapes here, by the argument's name; each entry's range is the core's to check
+    # (its messages name the entry: currents_a[i], speeds_rad_s[i]).
+    currents_a = _sequence("currents", currents, "a sequence of constant currents in A")
+    grid = (
+        default_speeds()
+        if speeds is None
+        else np.asarray(_sequence("speeds", speeds, "a sequence of increasing speeds in rad/s"))
+    )
+    if transient_periods is not None:
+        periods = transient_periods
+        try:
+            transient_periods = _as_int("transient_periods", periods)
+        except InvalidInputError:
+            transient_periods = -1
+        if transient_periods < 0:
+            raise _invalid("transient_periods", periods, "an integer ≥ 0, or None")
+    if cancel is not None and not isinstance(cancel, _core.CancelToken):
+        raise _invalid("cancel", cancel, "a mrsfd._core.CancelToken, or None")
     options = SimulationOptions(
         rtol=rtol, atol=atol, arc_points=arc_points, edge_points=edge_points
     )
@@ -325,9 +340,25 @@ def frequency_response(
         )
     except Interrupted as e:
         if getattr(e, "partial", None) is not None:
-            e.partial = _assemble(e.partial, currents_a, grid, critical, started)
+            # The envelope of the speeds reached: of all N it was N entries, nearly all empty,
+            # to build after Ctrl-C (a second for a million speeds).
+            reached = np.concatenate(
+                [np.asarray(r["speeds_rad_s"], dtype=float) for r in e.partial]
+            )
+            e.partial = _assemble(
+                e.partial, currents_a, grid[np.isin(grid, reached)], critical, started
+            )
         raise
     return _assemble(raw, currents_a, grid, critical, started)
+
+
+def _sequence(argument: str, values: object, allowed: str) -> tuple[float, ...]:
+    """A one-dimensional sequence of numbers, or an InvalidInputError naming ``argument`` and
+    what it takes (``currents="abc"`` was a bare ValueError naming neither)."""
+    try:
+        return _as_floats(argument, values)
+    except InvalidInputError:
+        raise _invalid(argument, values, allowed) from None
 
 
 def _assemble(
@@ -358,28 +389,32 @@ def lower_envelope(curves: Sequence[ResponseCurve], speeds: np.ndarray) -> dict[
     """At each speed the least R over the stable orbits of all curves; the currents within
     ``ENVELOPE_TIE`` of it (``near_best_currents_a``) and the smallest of them
     (``current_a``: I*(ω), the least coil power that does as well)."""
-    best_r: list[float | None] = []
-    best_i: list[float | None] = []
-    near: list[list[float]] = []
-    for w in speeds:
-        candidates = [
-            (float(c.max_radial_displacement_um[k]), c.current_a)
-            for c in curves
-            for k in np.flatnonzero(c.speeds_rad_s == w)
-            if c.stable[k]
-        ]
-        if not candidates:
-            best_r.append(None)
-            best_i.append(None)
-            near.append([])
+    # Only the speeds that have a stable orbit take work: a search of every curve at each
+    # speed cost 30 μs a speed, 3 s after Ctrl-C of a 100 000-speed response.
+    grid = np.asarray(speeds, dtype=float)
+    n = len(grid)
+    best_r: list[float | None] = [None] * n
+    best_i: list[float | None] = [None] * n
+    near: list[list[float]] = [[] for _ in range(n)]
+    at: dict[float, list[tuple[float, float]]] = {}
+    for c in curves:
+        for w, r, stable in zip(
+            c.speeds_rad_s.tolist(), c.max_radial_displacement_um.tolist(), c.stable, strict=True
+        ):
+            if stable:
+                at.setdefault(w, []).append((float(r), c.current_a))
+    order = np.argsort(grid, kind="stable")
+    ordered = grid[order]
+    for w, candidates in at.items():
+        lo, hi = np.searchsorted(ordered, w, "left"), np.searchsorted(ordered, w, "right")
+        if lo == hi:
             continue
         least = min(r for r, _ in candidates)
         tied = sorted({i for r, i in candidates if r <= least * (1.0 + ENVELOPE_TIE)})
-        best_r.append(least)
-        best_i.append(tied[0])
-        near.append(tied)
+        for k in order[lo:hi].tolist():
+            best_r[k], best_i[k], near[k] = least, tied[0], list(tied)
     return {
-        "speeds_rad_s": [float(w) for w in speeds],
+        "speeds_rad_s": grid.tolist(),
         "max_radial_displacement_um": best_r,
         "current_a": best_i,
         "near_best_currents_a": near,
