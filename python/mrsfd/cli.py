@@ -1000,11 +1000,18 @@ def _speed_grid(text: str) -> tuple[float, float, int]:
     parts = text.split(":")
     if len(parts) != 3:
         raise argparse.ArgumentTypeError(f"expected START:STOP:N, got {text!r}")
+    from mrsfd.response import MAX_SPEEDS
+
     start, stop = _finite_float(parts[0]), _finite_float(parts[1])
     n = _positive_int(parts[2])
     if n < 2 or not start < stop:
         raise argparse.ArgumentTypeError(
             f"expected START < STOP and N >= 2 in START:STOP:N, got {text!r}"
+        )
+    if n > MAX_SPEEDS:  # refused before np.linspace allocates them
+        raise argparse.ArgumentTypeError(
+            f"N = {n} speeds in {text!r} (allowed: at most {MAX_SPEEDS}; each is a settled "
+            "orbit per current and direction)"
         )
     return start, stop, n
 
@@ -1239,16 +1246,19 @@ def _sweep(args: argparse.Namespace) -> None:
     for key in settings:
         if getattr(args, key) is not None:
             settings[key] = getattr(args, key)
-    design = Design.build(
-        params,
-        config,
-        design=settings["design"] or "grid",
-        samples=settings["samples"],
-        seed=settings["seed"],
-    )
     with contextlib.ExitStack() as stack:
-        client = _dask_client(args, stack)
+        # On a terminal the bar shows from the start: a large design takes seconds to build,
+        # cut into chunks and fingerprint before its first chunk runs.
         bar = stack.enter_context(_SweepBar(sys.stdout.isatty() and not args.json))
+        design = Design.build(
+            params,
+            config,
+            design=settings["design"] or "grid",
+            samples=settings["samples"],
+            seed=settings["seed"],
+        )
+        bar.preparing(f"preparing {design.size} points")
+        client = _dask_client(args, stack)
 
         told: list[str] = []
 
@@ -1308,6 +1318,7 @@ class _SweepBar:
         self.enabled = enabled
         self.bar: Any = None
         self.task: Any = None
+        self.waiting: Any = None
 
     def __enter__(self) -> _SweepBar:
         if not self.enabled:
@@ -1332,7 +1343,7 @@ class _SweepBar:
                 return Text(f"{speed:6.1f} points/s" if speed else "     - points/s")
 
         self.bar = Progress(
-            "sweep",
+            "{task.description}",
             BarColumn(),
             MofNCompleteColumn(),
             Rate(),
@@ -1343,11 +1354,20 @@ class _SweepBar:
             transient=True,
         )
         self.bar.start()
+        self.waiting = self.bar.add_task("checking the design", total=None)
         return self
+
+    def preparing(self, what: str) -> None:
+        """The line shown until the first chunk's event."""
+        if self.bar is not None and self.waiting is not None:
+            self.bar.update(self.waiting, description=what)
 
     def event(self, progress: Any) -> None:
         if self.bar is None:
             return
+        if self.waiting is not None:
+            self.bar.remove_task(self.waiting)
+            self.waiting = None
         if self.task is None:  # the points of earlier runs do not count in the rate
             self.task = self.bar.add_task("sweep", total=progress.points, completed=progress.done)
         else:

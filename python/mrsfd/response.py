@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_CURRENTS_A",
+    "MAX_SPEEDS",
     "FoldTrace",
     "FrequencyResponse",
     "ResponseCurve",
@@ -39,6 +40,11 @@ __all__ = [
 
 #: The currents of the default response, A.
 DEFAULT_CURRENTS_A: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0)
+
+#: The most speeds a response takes. Each speed is a settled orbit per current and direction,
+#: about 17 ms of CPU per speed and current (up and down) on the article's rotor: 100 000
+#: speeds of the five default currents are over two hours; 10⁹ was a MemoryError (issue 18).
+MAX_SPEEDS = 100_000
 
 
 def default_speeds(n: int = 101) -> np.ndarray:
@@ -306,6 +312,7 @@ def frequency_response(
     """
     model = Model() if model is None else model
     _of_type("model", model, Model)
+    _check_speed_count(speeds)
     # Types and shapes here, by the argument's name; each entry's range is the core's to check
     # (its messages name the entry: currents_a[i], speeds_rad_s[i]).
     currents_a = _sequence("currents", currents, "a sequence of constant currents in A")
@@ -350,6 +357,20 @@ def frequency_response(
             )
         raise
     return _assemble(raw, currents_a, grid, critical, started)
+
+
+def _check_speed_count(speeds: object) -> None:
+    """More than ``MAX_SPEEDS`` speeds refused by name, before any conversion or work."""
+    size = getattr(speeds, "size", None)  # an array's entries, whatever its shape
+    try:
+        count = int(size) if isinstance(size, (int, np.integer)) else len(speeds)  # type: ignore[arg-type]
+    except TypeError:  # no length: the conversion names what it takes
+        return
+    if count > MAX_SPEEDS:
+        raise InvalidInputError(
+            f"invalid speeds: {count} speeds (allowed: at most {MAX_SPEEDS}; each is a settled "
+            "orbit per current and direction)"
+        )
 
 
 def _sequence(argument: str, values: object, allowed: str) -> tuple[float, ...]:

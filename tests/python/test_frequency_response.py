@@ -8,6 +8,7 @@ import json
 import subprocess
 import sys
 import threading
+import time
 
 import mrsfd
 import numpy as np
@@ -251,3 +252,41 @@ def test_interrupting_a_bent_resonance_keeps_what_was_found(after_s):
         assert any(c.stop_reason and "interrupted" in c.stop_reason for c in exc.partial.curves)
     else:  # finished before the token was raised (a fast machine)
         assert all(c.stop_reason is None for c in fr.curves)
+
+
+def test_a_speed_list_beyond_the_limit_is_refused_by_name_before_any_work():
+    """Issue 18: 10⁹ speeds were a MemoryError (the CLI's linspace) or hours of silence; the
+    limit is refused by name with the limit in the message, at once, in the API and the CLI."""
+    from mrsfd.cli import main
+    from mrsfd.response import MAX_SPEEDS
+
+    assert MAX_SPEEDS == 100_000
+    message = rf"invalid speeds: {MAX_SPEEDS + 1} speeds \(allowed: at most {MAX_SPEEDS};"
+    for speeds in (
+        np.linspace(150.0, 250.0, MAX_SPEEDS + 1),
+        np.full((1, MAX_SPEEDS + 1), 200.0),  # counted whatever the shape
+        range(MAX_SPEEDS + 1),
+    ):
+        with pytest.raises(mrsfd.InvalidInputError, match=message):
+            mrsfd.frequency_response(currents=(0.0,), speeds=speeds)
+    started = time.perf_counter()
+    with pytest.raises(mrsfd.InvalidInputError, match=r"1000000000 speeds \(allowed: at most"):
+        mrsfd.frequency_response(currents=(0.0,), speeds=range(10**9))
+    for argv in (
+        ["frequency-response", "--speeds", "150:250:1000000000", "--currents", "0"],
+        ["rotor", "response", "no-such.toml", "--speeds", "180:240:1000000000"],
+    ):
+        assert main(argv) == 2
+    assert time.perf_counter() - started < 5.0  # nothing allocated, nothing run
+    # At the limit the list is taken (checked by the core entry by entry, not refused here).
+    with pytest.raises(mrsfd.InvalidInputError, match=r"speeds_rad_s\[1\]"):
+        mrsfd.frequency_response(currents=(0.0,), speeds=[150.0] * MAX_SPEEDS)
+
+
+def test_the_cli_names_the_speed_limit(capsys):
+    from mrsfd.cli import main
+
+    assert main(["frequency-response", "--speeds", "150:250:100001", "--currents", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mrsfd: error: argument --speeds: N = 100001 speeds in '150:250:100001'")
+    assert "(allowed: at most 100000;" in err and err.count("\n") == 1

@@ -147,6 +147,69 @@ def test_a_worker_killed_mid_study_loses_and_repeats_nothing(dask_client, tmp_pa
     assert lost and all(computed_by[i][1] != killed["pid"] for i in lost)
 
 
+def test_a_long_factor_is_checked_at_once(monkeypatch):
+    """A factor of 10⁶ values (the limit) is checked on the base configuration at its two
+    ends, not once per value (about 1 ms each: 17 minutes); a short one value by value."""
+    import mrsfd.sweep.design as design_module
+
+    calls = []
+    apply = design_module.apply
+
+    def counted(*args):
+        calls.append(args[2])
+        return apply(*args)
+
+    monkeypatch.setattr(design_module, "apply", counted)
+    design = Design.build({"T": "10.3:11.1:1000000"})
+    assert design.size == design_module.MAX_POINTS == 1_000_000
+    assert calls == [[10.3], [11.1]] and design.values[-1] == (11.1,)
+    assert design.values[1] == (float(np.linspace(10.3, 11.1, 1_000_000)[1]),)
+    calls.clear()
+    with pytest.raises(mrsfd.InvalidInputError, match=r"dT \(current.duration_s\): -1 "):
+        Design.build({"dT": "0.5,-1,0.6"})  # the value in the middle is checked too
+    assert len(calls) == 2
+    arc = np.full(200, 40.0)
+    arc[150] = 40.5  # a vector is checked at once, and its bad value named
+    with pytest.raises(mrsfd.InvalidInputError, match="arc_points: 40.5 .allowed: a whole"):
+        Design.build({"simulation.arc_points": arc})
+    assert Design.build({"simulation.arc_points": np.arange(20, 220)}).values[-1] == (219,)
+
+
+def test_the_bar_shows_from_the_start(tmp_path):
+    """On a terminal the bar is up while a design of 10⁶ points is checked and prepared
+    (seconds), before its first chunk."""
+    import pty
+    import select
+
+    master, slave = pty.openpty()
+    out = tmp_path / "big.parquet"
+    argv = ["sweep", "--param", "T=10.3:11.1:1000000", "--out", str(out)]
+    process = subprocess.Popen(
+        [sys.executable, "-m", "mrsfd", *argv], stdout=slave, stderr=subprocess.PIPE
+    )
+    os.close(slave)
+    text, order = "", []
+    try:
+        deadline = time.monotonic() + 120
+        while "0/1000000" not in order and time.monotonic() < deadline:
+            if select.select([master], [], [], 0.2)[0]:
+                try:
+                    text += os.read(master, 65536).decode("utf-8", "replace")
+                except OSError:  # the child has gone
+                    break
+            for mark in ("checking the design", "preparing 1000000 points", "0/1000000"):
+                if mark in text and mark not in order:
+                    order.append(mark)
+    finally:
+        process.kill()
+        process.wait()
+        os.close(master)
+    assert order == ["checking the design", "preparing 1000000 points", "0/1000000"], (
+        order,
+        process.stderr.read(),
+    )
+
+
 def test_configs_and_chunks_pickle():
     design = Design.build(SMALL)
     chunk = chunks_of(design, 3)[1]
@@ -226,6 +289,22 @@ def test_a_point_invalid_only_in_combination_is_a_row_naming_the_parameter():
         (["--param", "T=1", "--param", "current.start_s=2"], "current.start_s given twice"),
         (["--param", "speed.speed_rad_s=100"], 'for the speed of kind "cosine_ramp"'),
         ([], "nothing to sweep"),
+        # Sizes nobody could mean: refused by name, with the limit, before anything is built.
+        (["--param", "T=10.3:11.1:1000000000"], "=10.3:11.1:1000000000: N = 1000000000 values"),
+        (["--param", "T=10.3:11.1:1000001"], "more than a sweep takes (at most 1000000 points)"),
+        (
+            ["--param", "T=10.3:11.1:1001", "--param", "dT=0.1:1.0:1000"],
+            "a grid of 1001 x 1000 = 1001000 points: more than a sweep takes (at most 1000000",
+        ),
+        (
+            ["--design", "lhs", "--samples", "500001", "--param", "T=10:11", "--param", "psi=0,1"],
+            "a lhs design (500001 samples) of 500001 x 2 = 1000002 points",
+        ),
+        (
+            ["--design", "random", "--samples", "2000000", "--param", "T=10:11"],
+            "invalid samples: 2000000 (allowed: 1 to 1000000",
+        ),
+        (["--param", "dT=-1:1:100000"], "invalid parameter dT (current.duration_s): -1 (allowed"),
     ],
 )
 def test_bad_parameters_are_one_line_errors(argv, needle, tmp_path, capsys):
@@ -293,6 +372,39 @@ def _short_base(tmp_path: Path) -> Path:
 
 #: 60 short points in 20 chunks of 3 (with ``--config`` of :func:`_short_base`).
 KILLED = ["--param", "T=10.3:11.1:10", "--param", "dT=0.1:1.0:6", "--chunk-size", "3"]
+
+
+def test_a_part_names_a_long_factor_by_its_count(tmp_path):
+    """A design of 10⁶ values would put 20 MB of definition into every part's schema: a
+    factor of more than PART_VALUES values is there by its count, in _study.json whole."""
+    import pyarrow.parquet as pq
+    from mrsfd.sweep.store import PART_VALUES, SweepStore
+
+    values = [10.3 + 1e-4 * i for i in range(PART_VALUES + 1)]
+    definition = {
+        "params": [
+            {"name": "T", "field": "current.start_s", "values": values},
+            {"name": "dT", "field": "current.duration_s", "values": [0.2, 0.6]},
+        ],
+        "points": 2 * len(values),
+    }
+    store = SweepStore(
+        tmp_path / "long", definition, "f" * 64, chunk_size=None, default_chunk_size=8
+    )
+    part = store.write(0, pd.DataFrame({"point": np.arange(8), "R_um": np.ones(8)}))
+    raw = pq.read_schema(part).metadata[b"mrsfd.study"]
+    meta = json.loads(raw)
+    assert len(raw) < 2000 and meta["fingerprint"] == "f" * 64
+    assert meta["params"][0] == {
+        "name": "T",
+        "field": "current.start_s",
+        "values_count": PART_VALUES + 1,
+        "values_in": "_study.json",
+    }
+    assert meta["params"][1] == definition["params"][1]  # a short one as it is
+    manifest = json.loads((tmp_path / "long" / "_study.json").read_text(encoding="utf-8"))
+    assert manifest["study"]["params"][0]["values"] == values
+    assert len(read_sweep(tmp_path / "long")) == 8
 
 
 def test_resume_after_sigkill_computes_only_the_missing_chunks(tmp_path, capsys):

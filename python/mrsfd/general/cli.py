@@ -38,6 +38,10 @@ def _grid(text: str) -> list[float]:
     a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
     if n < 1 or not (math.isfinite(a) and math.isfinite(b)):
         raise ValueError(text)
+    from mrsfd.response import MAX_SPEEDS
+
+    if n > MAX_SPEEDS:  # refused before the list is built
+        raise argparse.ArgumentTypeError(f"COUNT = {n} in {text!r} (allowed: at most {MAX_SPEEDS})")
     return [a] if n == 1 else [a + (b - a) * i / (n - 1) for i in range(n)]
 
 

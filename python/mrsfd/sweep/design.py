@@ -9,7 +9,15 @@ A factor is one parameter with its values, written as on the command line:
 
 A ``grid`` is the Cartesian product of its factors, the first varying slowest. A ``random`` or
 ``lhs`` design draws ``samples`` points in the box of its ranges (seeded: the same seed, the
-same points) and crosses each with the product of its lists and single values::
+same points) and crosses each with the product of its lists and single values.
+
+A design holds at most :data:`MAX_POINTS` points (10⁶: days of computing on a cluster, and
+every point's values are kept in memory and in the study's definition); a larger one, or a
+factor of more values, is refused by name before anything is built. A value is checked on the
+base configuration when the design is built: every value of a factor of at most
+:data:`CHECKED_VALUES` values (and of any name), the smallest and largest of a longer one (each
+parameter's allowed values are an interval; a value the check did not reach and that fails
+anyway is a failed row of the sweep, as any point that fails only in combination)::
 
     >>> design = Design.build({"T": "10.4:10.6:3", "dT": "0.5,0.6"}, Config.article())
     >>> design.size, design.values[:2]
@@ -30,9 +38,14 @@ from mrsfd.config import Config
 from mrsfd.errors import InvalidInputError
 from mrsfd.sweep.params import Parameter, apply, base_for, parameter
 
-__all__ = ["DESIGNS", "Design", "Factor", "parse_factor"]
+__all__ = ["CHECKED_VALUES", "DESIGNS", "MAX_POINTS", "Design", "Factor", "parse_factor"]
 
 DESIGNS = ("grid", "random", "lhs")
+#: The most points a design (and values a factor) may have.
+MAX_POINTS = 1_000_000
+#: Factors of at most this many values have each checked on the base configuration (about
+#: 1 ms each); longer ones their smallest and largest.
+CHECKED_VALUES = 64
 
 
 @dataclass(frozen=True)
@@ -65,6 +78,13 @@ def parse_factor(name: str, spec: Any, base: Config) -> Factor:
     if isinstance(spec, str):
         return _parse_text(p, spec.strip())
     if isinstance(spec, (Sequence, np.ndarray)) and not isinstance(spec, bytes):
+        if len(spec) > MAX_POINTS:
+            raise InvalidInputError(
+                f"invalid parameter {p.described()}: {len(spec)} values, more than a sweep "
+                f"takes (at most {MAX_POINTS} points)"
+            )
+        if isinstance(spec, np.ndarray) and spec.dtype.kind in "iuf" and p.kind is not str:
+            return Factor(p, values=_numbers(p, spec.astype(float).ravel(), spec))
         values = [_value(p, v, spec) for v in spec]
         if not values:
             raise InvalidInputError(f"invalid parameter {p.described()}: no values")
@@ -112,8 +132,12 @@ def _parse_text(p: Parameter, text: str) -> Factor:
                 f"invalid parameter {p.described()}={text}: one value from START to STOP "
                 f"needs START = STOP (or N >= 2)"
             )
-        grid = np.linspace(start, stop, n)
-        return Factor(p, values=tuple(_value(p, float(v), text) for v in grid))
+        if n > MAX_POINTS:
+            raise InvalidInputError(
+                f"invalid parameter {p.described()}={text}: N = {n} values, more than a "
+                f"sweep takes (at most {MAX_POINTS} points)"
+            )
+        return Factor(p, values=_numbers(p, np.linspace(start, stop, n), text))
     raise _syntax(p, text)
 
 
@@ -134,6 +158,21 @@ def _number(p: Parameter, text: str, spec: str) -> float:
             f"invalid parameter {p.described()}={spec}: {text!r} is not a finite number"
         )
     return value
+
+
+def _numbers(p: Parameter, values: np.ndarray, spec: Any) -> tuple[Any, ...]:
+    """The values of a numeric vector as the parameter's kind, checked at once (what
+    :func:`_value` checks one by one)."""
+    if values.size == 0:
+        raise InvalidInputError(f"invalid parameter {p.described()}: no values")
+    bad = ~np.isfinite(values)
+    if p.kind is int:
+        bad |= np.where(bad, False, values != np.round(np.where(bad, 0.0, values)))
+    if bad.any():
+        return (_value(p, values[np.argmax(bad)].item(), spec),)  # its message (raises)
+    if p.kind is int:
+        return tuple(int(v) for v in np.round(values).astype(np.int64).tolist())
+    return tuple(values.tolist())
 
 
 def _value(p: Parameter, value: Any, spec: Any) -> Any:
@@ -230,8 +269,9 @@ class Design:
                 )
             samples = _count(samples)
             seed = 0 if seed is None else _seed(seed)
+        _check_size(design, factors, samples)
         for f in factors:
-            for value in (f.low, f.high) if f.is_range else f.values or ():
+            for value in _to_check(f):
                 apply(base, [f.parameter], [value])
         values = _expand(design, factors, samples, seed)
         return cls(design, factors, samples, seed, base, values)
@@ -252,7 +292,37 @@ def _count(samples: Any) -> int:
         raise InvalidInputError("a random or lhs design needs samples (--samples N)")
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
         raise InvalidInputError(f"invalid samples: {samples!r} (allowed: a positive integer)")
+    if samples > MAX_POINTS:
+        raise InvalidInputError(
+            f"invalid samples: {samples} (allowed: 1 to {MAX_POINTS}, the most points a "
+            f"sweep takes)"
+        )
     return int(samples)
+
+
+def _check_size(design: str, factors: Sequence[Factor], samples: int | None) -> None:
+    """Refuse a design of more than MAX_POINTS points before it is expanded."""
+    counts = [len(f.values or ()) for f in factors if not f.is_range]
+    if design != "grid":
+        counts.insert(0, int(samples or 0))
+    size = math.prod(counts)
+    if size > MAX_POINTS:
+        what = "grid" if design == "grid" else f"{design} design ({counts[0]} samples)"
+        product = " x ".join(str(c) for c in counts)
+        raise InvalidInputError(
+            f"a {what} of {product} = {size} points: more than a sweep takes (at most "
+            f"{MAX_POINTS} points); sweep fewer values"
+        )
+
+
+def _to_check(f: Factor) -> list[Any]:
+    """The values of a factor to check on the base configuration (see the module's text)."""
+    if f.is_range:
+        return [f.low, f.high]
+    values = f.values or ()
+    if len(values) <= CHECKED_VALUES or f.parameter.kind is str:
+        return list(dict.fromkeys(values))
+    return [min(values), max(values)]
 
 
 def _seed(seed: Any) -> int:

@@ -85,9 +85,12 @@ def chunks_of(design: Design, chunk_size: int) -> list[Chunk]:
     """The design cut into chunks of ``chunk_size`` points (the last one shorter); points
     that differ only after the start are kept together."""
     before = [i for i, p in enumerate(design.parameters) if p.field not in _AFTER_START]
-    order = sorted(
-        range(design.size), key=lambda i: (tuple(design.values[i][j] for j in before), i)
-    )
+    if before:
+        order = sorted(
+            range(design.size), key=lambda i: (tuple(design.values[i][j] for j in before), i)
+        )
+    else:  # every point shares the settled orbit: the design's order
+        order = list(range(design.size))
     chunks = []
     for index, start in enumerate(range(0, design.size, chunk_size)):
         points = tuple(sorted(order[start : start + chunk_size]))

@@ -2,7 +2,9 @@
 
 ``PATH/`` holds ``_study.json`` (the study's definition, fingerprint and chunk layout) and
 ``part-<chunk>.parquet``, one per finished chunk, each carrying the same definition in its
-schema metadata. A part is written to a temporary name in the same folder, flushed to disk
+schema metadata (a factor of more than :data:`PART_VALUES` values is given there by its count,
+its values being in ``_study.json``: a design of 10⁶ points would otherwise put 20 MB into
+every part). A part is written to a temporary name in the same folder, flushed to disk
 and renamed, so a part either exists whole or not at all: killing a sweep loses no finished
 chunk, and resuming is reading which parts are there. A part that does not read back (a disk
 that lost its end, a file edited by hand) is not a finished chunk: resuming computes it again
@@ -37,11 +39,20 @@ try:
 except ImportError:  # pragma: no cover - Windows: no advisory locks
     fcntl = None  # type: ignore[assignment]
 
-__all__ = ["MANIFEST", "DamagedPartError", "StudyMismatchError", "SweepStore", "read_sweep"]
+__all__ = [
+    "MANIFEST",
+    "PART_VALUES",
+    "DamagedPartError",
+    "StudyMismatchError",
+    "SweepStore",
+    "read_sweep",
+]
 
 MANIFEST = "_study.json"
 _PART = re.compile(r"part-(\d+)\.parquet")
 _METADATA_KEY = b"mrsfd.study"
+#: A factor of more values than this is given in a part's schema by its count only.
+PART_VALUES = 1000
 #: The temporary files of a write (``.<name>.<pid>.<token>.tmp``).
 _TEMPORARY = (".part-*.tmp", f".{MANIFEST}.*.tmp")
 # Without locks (Windows) a temporary file this old is taken for one a kill left behind.
@@ -89,7 +100,7 @@ class SweepStore:
             self._check(manifest, chunk_size)
         self._metadata = {
             _METADATA_KEY: json.dumps(
-                {"fingerprint": fingerprint, "chunk_size": self.chunk_size, **definition}
+                {"fingerprint": fingerprint, "chunk_size": self.chunk_size, **_brief(definition)}
             ).encode("utf-8")
         }
 
@@ -212,6 +223,19 @@ class SweepStore:
             raise
         _fsync_folder(self.path)  # the rename itself survives a crash
         return published
+
+
+def _brief(definition: dict[str, Any]) -> dict[str, Any]:
+    """The definition a part carries: long lists of values by their count (and where they
+    are), everything else as it is."""
+    params = []
+    for factor in definition.get("params", []):
+        values = factor.get("values") if isinstance(factor, dict) else None
+        if isinstance(values, list) and len(values) > PART_VALUES:
+            factor = {k: v for k, v in factor.items() if k != "values"}
+            factor.update(values_count=len(values), values_in=MANIFEST)
+        params.append(factor)
+    return {**definition, "params": params} if "params" in definition else definition
 
 
 def _create_temporary(folder: Path, name: str) -> tuple[Path, int]:
