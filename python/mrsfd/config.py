@@ -30,10 +30,12 @@ from mrsfd.errors import ConfigError, InvalidInputError
 from mrsfd.model import _ARTICLE, Model
 from mrsfd.results import SimulationResult
 from mrsfd.schedules import (
+    MAX_TABLE_KNOTS,
     ConstantCurrent,
     CosineRamp,
     CurrentSchedule,
     SpeedSchedule,
+    check_knots,
     current_from_dict,
     speed_from_dict,
 )
@@ -105,10 +107,28 @@ def article_toml() -> str:
     return ARTICLE_PATH.read_text(encoding="utf-8")
 
 
+#: The largest configuration read, in bytes of text. Two tables of MAX_TABLE_KNOTS knots
+#: written with every digit (``repr``) take about 8 MB; the article's file takes 5 kB. The
+#: size is checked before parsing: TOML parsing costs ~0.45 s a MB here (a 64 MB file took
+#: 90 s), so the limit keeps it under ten seconds.
+MAX_CONFIG_BYTES = 16 * 2**20
+
+
+def _too_large(source: str) -> ConfigError:
+    return ConfigError(
+        f"{source}: too large for a configuration (allowed: at most {MAX_CONFIG_BYTES} bytes "
+        f"= {MAX_CONFIG_BYTES >> 20} MiB, and tables of at most {MAX_TABLE_KNOTS} knots)"
+    )
+
+
 def load_config(path: str | os.PathLike[str]) -> Config:
     """Read and validate a TOML configuration file."""
     try:
-        text = Path(path).read_bytes().decode("utf-8")
+        with open(path, "rb") as file:  # one byte past the limit tells, whatever the file is
+            data = file.read(MAX_CONFIG_BYTES + 1)
+        if len(data) > MAX_CONFIG_BYTES:
+            raise _too_large(os.fspath(path))
+        text = data.decode("utf-8")
     except OSError as exc:
         raise ConfigError(f"cannot read configuration {os.fspath(path)}: {exc.strerror}") from None
     except UnicodeDecodeError as exc:
@@ -118,6 +138,8 @@ def load_config(path: str | os.PathLike[str]) -> Config:
 
 def loads_config(text: str, *, source: str = "<string>") -> Config:
     """Validate TOML text as a configuration; ``source`` names it in error messages."""
+    if len(text) > MAX_CONFIG_BYTES // 4 and len(text.encode("utf-8")) > MAX_CONFIG_BYTES:
+        raise _too_large(source)
     try:
         document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -221,6 +243,10 @@ def _check_schedule(source: str, section: str, document: Mapping[str, Any]) -> d
                     '(allowed: a string such as "constant")'
                 )
         elif isinstance(value, list):
+            try:
+                check_knots(f"{section}.{key}", len(value))
+            except InvalidInputError as exc:
+                raise ConfigError(f"{source}: {exc}") from None
             for i, item in enumerate(value):
                 if isinstance(item, bool) or not isinstance(item, (int, float)):
                     raise ConfigError(

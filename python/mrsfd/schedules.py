@@ -46,6 +46,22 @@ _ARTICLE_START_S = 10.2
 _ARTICLE_DURATION_S = 1.0
 
 
+#: The most knots a speed or current table may have. A real table is far smaller: the
+#: article's run-up sampled every millisecond is 13 000 knots, a measured speed log at 10 kHz
+#: over 10 s is 100 000. Beyond that a table is a mistake (a 4-million-knot speed table took
+#: 90 s to read from its 64 MB file, then ran with no bound, every knot a piece of the
+#: schedule), and it is refused by name rather than computed for hours.
+MAX_TABLE_KNOTS = 100_000
+
+
+def check_knots(field: str, count: int) -> None:
+    """An InvalidInputError naming ``field`` if a table has more than MAX_TABLE_KNOTS knots."""
+    if count > MAX_TABLE_KNOTS:
+        raise InvalidInputError(
+            f"invalid {field}: {count} knots (allowed: at most {MAX_TABLE_KNOTS} knots)"
+        )
+
+
 class _Schedule:
     """Shared behaviour: coerce the fields to floats, let the core validate, convert to a dict."""
 
@@ -60,6 +76,7 @@ class _Schedule:
             value = getattr(self, f.name)
             if f.name in self._tables:
                 value = _as_floats(field, value)
+                check_knots(field, len(value))
             elif f.name in self._names:
                 if not isinstance(value, str):
                     raise _invalid(field, value, "a name (a string)")
