@@ -575,7 +575,7 @@ def test_the_landscape_of_a_study_without_rows_says_so(tmp_path, capsys):
     def stop(progress):  # Ctrl-C before the first chunk comes back
         raise KeyboardInterrupt
 
-    with pytest.raises((KeyboardInterrupt, mrsfd.Interrupted)):
+    with pytest.raises(mrsfd.Interrupted, match="0 of 8 points finished, kept in"):
         mrsfd.sweep(SMALL, out=out, on_progress=stop)
     assert len(read_sweep(out)) == 0
     assert main(["landscape", str(out), "--plot", str(tmp_path / "l.png")]) == 2

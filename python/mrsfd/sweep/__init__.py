@@ -187,9 +187,9 @@ def run_study(
             elapsed = time.perf_counter() - started
             on_progress(SweepProgress(design.size, done, computed, failed, elapsed, damaged))
 
-    report()
-    results = executor.run(design.base, design.parameters, todo, study.fingerprint[:16])
     try:
+        report()  # a Ctrl-C in the first event too is Interrupted, with nothing computed
+        results = executor.run(design.base, design.parameters, todo, study.fingerprint[:16])
         # closing: a Ctrl-C here (not inside the engine) still stops the chunks in flight.
         with contextlib.closing(results):
             for index, table in results:

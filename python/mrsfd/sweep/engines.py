@@ -297,9 +297,12 @@ def _identify(address: str, timeout_s: float) -> str:
     import asyncio
 
     from distributed.comm import connect
+    from distributed.security import Security
+
+    tls = Security().get_connection_args("client")  # dask's configuration, as Client's
 
     async def probe() -> Any:
-        comm = await asyncio.wait_for(connect(address, timeout=timeout_s), timeout_s)
+        comm = await asyncio.wait_for(connect(address, timeout=timeout_s, **tls), timeout_s)
         try:
             await comm.write({"op": "identity", "reply": True})
             return await asyncio.wait_for(comm.read(), timeout_s)
