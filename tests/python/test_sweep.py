@@ -615,10 +615,14 @@ def test_a_listener_that_is_not_a_scheduler_is_named_in_bounded_time(tmp_path, c
     http_server = http.server.HTTPServer(("127.0.0.1", 0), Quiet)
     threading.Thread(target=http_server.serve_forever, daemon=True).start()
     silent = socket.create_server(("127.0.0.1", 0))  # accepts (the kernel does), never speaks
+    closed = socket.create_server(("127.0.0.1", 0))
+    closed_port = closed.getsockname()[1]
+    closed.close()  # nothing listens there any more
     try:
         for port, what in (
-            (http_server.server_port, "an HTTP server listens there (a dashboard?)"),
+            (http_server.server_port, "an HTTP server listens there (a dashboard?) (Dask's"),
             (silent.getsockname()[1], "something accepts connections there but does not"),
+            (closed_port, "nothing listens there (connection refused; is the scheduler running?)"),
         ):
             address = f"tcp://127.0.0.1:{port}"
             started = time.monotonic()
@@ -627,7 +631,8 @@ def test_a_listener_that_is_not_a_scheduler_is_named_in_bounded_time(tmp_path, c
             assert time.monotonic() - started < 8  # 1 s for Dask's handshake, 2 s for HTTP
             line = _one_error_line(capsys)
             assert line.startswith(f"mrsfd: error: --scheduler: no Dask scheduler at {address}")
-            assert what in line and "handshake got no answer within 1 s" in line, line
+            assert what in line, line
+            assert ("handshake got no answer within 1 s" in line) == (port != closed_port)
     finally:
         http_server.shutdown()
         http_server.server_close()

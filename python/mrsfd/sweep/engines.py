@@ -312,12 +312,8 @@ def _identify(address: str, timeout_s: float) -> str:
     with ThreadPoolExecutor(1) as pool:  # its own event loop, whatever runs in this thread
         try:
             reply = pool.submit(asyncio.run, probe()).result()
-        except (TimeoutError, asyncio.TimeoutError):
+        except (TimeoutError, asyncio.TimeoutError, OSError):  # Dask's connect: OSError
             raise ConnectionError(_silent_listener(address, timeout_s)) from None
-        except OSError as exc:
-            raise ConnectionError(
-                f"cannot reach a Dask scheduler at {address}: {exc} (is it running?)"
-            ) from None
     if not isinstance(reply, dict) or not isinstance(reply.get("type"), str):
         raise ConnectionError(f"{address} answered, but not as a Dask scheduler: {reply!r:.80}")
     return reply["type"]
@@ -325,20 +321,26 @@ def _identify(address: str, timeout_s: float) -> str:
 
 def _silent_listener(address: str, timeout_s: float) -> str:
     """The message for an address that did not complete Dask's handshake in time: what
-    listens there, as far as one HTTP request tells."""
+    listens there, as far as a plain connection and one HTTP request tell."""
     host, _, port = address.split("://", 1)[1].rpartition(":")
-    what = "nothing answered"
+    head = f"no Dask scheduler at {address}"
     try:
-        with socket.create_connection((host.strip("[]"), int(port)), timeout=2.0) as conn:
-            what = "something accepts connections there but does not speak Dask"
+        conn = socket.create_connection((host.strip("[]"), int(port)), timeout=2.0)
+    except ConnectionRefusedError:
+        return f"{head}: nothing listens there (connection refused; is the scheduler running?)"
+    except OSError as exc:
+        return f"{head}: no connection within {timeout_s:g} s ({exc})"
+    what = "something accepts connections there but does not speak Dask"
+    with conn:
+        try:
             conn.sendall(b"HEAD / HTTP/1.0\r\n\r\n")
             if conn.recv(5) == b"HTTP/":
                 what = "an HTTP server listens there (a dashboard?)"
-    except OSError:
-        pass
+        except OSError:
+            pass
     return (
-        f"no Dask scheduler at {address}: {what} (Dask's handshake got no answer within "
-        f"{timeout_s:g} s; a scheduler's address is {SCHEDULER_FORM}, not its dashboard's)"
+        f"{head}: {what} (Dask's handshake got no answer within {timeout_s:g} s; a "
+        f"scheduler's address is {SCHEDULER_FORM}, not its dashboard's)"
     )
 
 
