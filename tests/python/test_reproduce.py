@@ -1,8 +1,11 @@
 """``mrsfd reproduce`` (issue 9, item 1): the article's whole study written as a report.
 
-One quick study runs once, through the command line in a subprocess (module fixture); the tests
-then check the files it promises, the links of its report, that every number in results.json
-is what the API gives for the same case, and that report.html opens in a real headless Chromium.
+The full study (not ``--quick``: Table 2 over six phases, 101 response speeds, a 25 × 25 map)
+runs once, through the command line in a subprocess (module fixture, about 20 s on two cores);
+the tests then check the files it promises, the links of its report, that the numbers in
+results.json are what the API gives for the same case, and that report.html opens in a real
+headless Chromium. The quick study runs in test_readme.py (the README's first command) and for
+another rotor here, with ``--formats svg``.
 """
 
 from __future__ import annotations
@@ -21,27 +24,24 @@ import numpy as np
 import pytest
 from mrsfd.study import steps
 
-#: Every file the quick study with --html promises (the full study writes the same names).
+FIGURES = (
+    "schedules",
+    "radial",
+    "orbits",
+    "yz",
+    "table1_search",
+    "table2",
+    "phase_independent",
+    "run_down",
+    "frequency_response",
+    "waterfall",
+)
+#: Every file the study with --html promises (the quick study writes the same names).
 PROMISED = [
     "report.md",
     "report.html",
     "results.json",
-    *(
-        f"figures/{name}.{fmt}"
-        for name in (
-            "schedules",
-            "radial",
-            "orbits",
-            "yz",
-            "table1_search",
-            "table2",
-            "phase_independent",
-            "run_down",
-            "frequency_response",
-            "waterfall",
-        )
-        for fmt in ("png", "pdf")
-    ),
+    *(f"figures/{name}.{fmt}" for name in FIGURES for fmt in ("png", "pdf")),
     "tables/critical_speeds.csv",
     "tables/table1.csv",
     "tables/table1_evaluations.csv",
@@ -89,7 +89,7 @@ def _mrsfd(*args: str, **kwargs) -> subprocess.CompletedProcess:
 @pytest.fixture(scope="module")
 def study(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
     out = tmp_path_factory.mktemp("reproduce") / "report"
-    done = _mrsfd("reproduce", "--quick", "--html", "--out", str(out))
+    done = _mrsfd("reproduce", "--html", "--out", str(out))
     assert done.returncode == 0, done.stderr
     assert done.stderr == "", done.stderr  # no warning, no progress display off a terminal
     return out, done
@@ -110,7 +110,7 @@ def test_every_promised_file_is_written(study, results):
     on_disk = {p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()} - {SCREENSHOT}
     assert on_disk == set(PROMISED)  # nothing unlisted, no temporary left behind
     assert set(results["files"]) == set(PROMISED)
-    assert results["complete"] is True and results["quick"] is True and results["article"] is True
+    assert results["complete"] is True and results["quick"] is False and results["article"] is True
 
 
 def test_the_command_prints_the_report_and_the_headline(study, results):
@@ -180,42 +180,49 @@ def test_results_json_holds_what_the_api_gives(results):
     assert run_up["optimized_drop"]["max_radial_displacement_um"] == (
         drop.max_radial_displacement_m * 1e6
     )
-    (row,) = results["table2"]  # --quick: the one phase, 240°
-    assert (row["psi_deg"], row["T_s"], row["dT_s"], row["R_um"]) == (
-        240.0,
-        best.T_s,
-        best.dT_s,
-        best.R_um,
-    )
+    # Table 2: the article's six phases; ψ = 240° is Table 1's search, and ψ = 0° its own.
+    rows = {row["psi_deg"]: row for row in results["table2"]}
+    assert list(rows) == [0.0, 60.0, 120.0, 180.0, 240.0, 300.0]
+    zero = mrsfd.optimize(psi_deg=0.0)
+    for psi, theirs in ((240.0, best), (0.0, zero)):
+        row = rows[psi]
+        assert (row["T_s"], row["dT_s"], row["R_um"]) == (theirs.T_s, theirs.dT_s, theirs.R_um)
+    assert len({(row["T_s"], row["dT_s"]) for row in rows.values()}) == 6  # each its own search
 
     speeds = mrsfd.critical_speeds(model)
     assert results["critical_speeds"] == speeds.to_dict()
 
-    check = mrsfd.phase_independent(model, reference_psi_deg=240.0, check_psi_deg=90.0)
+    # The phase-independent control starts from Table 2's phase with the smallest R.
+    reference = min(rows.values(), key=lambda row: row["R_um"])["psi_deg"]
+    check = mrsfd.phase_independent(model, reference_psi_deg=reference, check_psi_deg=90.0)
     assert results["phase_independent"] == check.to_json_dict()
 
     rise = mrsfd.optimize(psi_deg=240.0, run_down=True)
     search = results["run_down"]["search"]
     assert (search["T_s"], search["dT_s"], search["R_um"]) == (rise.T_s, rise.dT_s, rise.R_um)
 
+    # The frequency response: 5 currents × 101 speeds, each way; each current's sweeps are
+    # their own continuation, so 0 A and 1 A alone (half the cost) give the same curves.
     settings = results["settings"]
+    assert settings["response_currents_a"] == [0.0, 0.25, 0.5, 0.75, 1.0]
+    assert settings["response_speeds_rad_s"] == np.linspace(150.0, 250.0, 101).tolist()
     response = mrsfd.frequency_response(
-        model,
-        currents=tuple(settings["response_currents_a"]),
-        speeds=np.array(settings["response_speeds_rad_s"]),
+        model, currents=(0.0, 1.0), speeds=np.array(settings["response_speeds_rad_s"])
     )
-    assert len(settings["response_speeds_rad_s"]) == 26
     written = results["frequency_response"]
-    assert written["crossing_speed_rad_s"] == response.crossing_speed_rad_s
     assert written["low_high_crossing"] == {
         "currents_a": [0.0, 1.0],
-        "speed_rad_s": response.low_high_crossing_rad_s,
+        "speed_rad_s": response.crossing_speed_rad_s,
     }
-    assert written["envelope"] == response.envelope
-    for ours, theirs in zip(written["curves"], response.curves, strict=True):
-        assert (ours["current_a"], ours["direction"]) == (theirs.current_a, theirs.direction)
+    assert [(c["current_a"], c["direction"]) for c in written["curves"]] == [
+        (a, d) for a in settings["response_currents_a"] for d in ("up", "down")
+    ]
+    curves = {(c["current_a"], c["direction"]): c for c in written["curves"]}
+    for theirs in response.curves:
+        ours = curves[(theirs.current_a, theirs.direction)]
         assert ours["max_radial_displacement_um"] == theirs.max_radial_displacement_um.tolist()
         assert ours["stable"] == theirs.stable.tolist()
+        assert len(ours["max_radial_displacement_um"]) == 101
     start = mrsfd.phase.ramp_speed(mrsfd.CosineRamp.article_run_up(), best.T_s)
     assert written["drop_start_speed_rad_s"] == start
 
@@ -239,6 +246,21 @@ def test_the_comparison_puts_the_model_beside_the_article(results):
     assert abs(rows["R_constant_1A_um"]["difference_percent"]) < 1.0
     assert 35.0 < h["reduction_percent"] < 45.0
     assert rows["R_constant_0A_um"]["model"] == pytest.approx(1120.0, rel=0.01)
+
+
+def test_the_full_study_is_not_the_quick_one(study, results):
+    """Six phases in Table 2, 101 response speeds (above), the 25 × 25 map of R(T, ΔT)."""
+    import pandas as pd
+
+    out, _ = study
+    assert results["settings"]["quick"] is False
+    assert results["settings"]["phases_deg"] == [0.0, 60.0, 120.0, 180.0, 240.0, 300.0]
+    assert results["settings"]["contour_points"] == 25
+    contour = pd.read_csv(out / "tables/contour.csv")
+    assert len(contour) == 25 * 25 and (contour["status"] == 0).all()
+    assert len(pd.read_csv(out / "tables/table2.csv")) == 6
+    text = (out / "report.md").read_text(encoding="utf-8")
+    assert "full study" in text and "25 × 25" in text
 
 
 def test_the_csv_tables_hold_the_json_numbers(study, results):
@@ -346,12 +368,15 @@ t_end_s = 8.0
 
 def test_another_rotor_runs_the_same_study_without_the_comparison(tmp_path):
     """The tutorial's rotor from a file: the article's choices scale with its run-up
-    (mrsfd.study.steps), and the comparison with the article is left out."""
+    (mrsfd.study.steps), and the comparison with the article is left out; ``--formats svg``
+    writes every figure as SVG (XML, nothing else), which the report shows."""
+    from xml.etree import ElementTree
+
     config = tmp_path / "my_rotor.toml"
     config.write_text(OTHER_ROTOR, encoding="utf-8")
     out = tmp_path / "report"
     done = _mrsfd(
-        "reproduce", "--config", str(config), "--quick", "--formats", "png", "--out", str(out)
+        "reproduce", "--config", str(config), "--quick", "--formats", "svg", "--out", str(out)
     )
     assert done.returncode == 0, done.stderr
     data = json.loads((out / "results.json").read_text(encoding="utf-8"))
@@ -362,10 +387,17 @@ def test_another_rotor_runs_the_same_study_without_the_comparison(tmp_path):
     assert s["accuracy_s"] == pytest.approx(0.0375) and s["switch_off_s"] == pytest.approx(5.705)
     assert (s["response_speeds_rad_s"][0], s["response_speeds_rad_s"][-1]) == (120.0, 240.0)
     assert data["table1"]["iterations"][0]["centre"][:2] == pytest.approx([5.75, 0.6])
-    assert not (out / "tables/comparison.csv").exists() and not list(out.rglob("*.pdf"))
+    assert not (out / "tables/comparison.csv").exists()
+    figures = sorted(p.relative_to(out).as_posix() for p in (out / "figures").iterdir())
+    assert figures == sorted(f"figures/{name}.svg" for name in FIGURES)
+    for name in figures:
+        root = ElementTree.parse(out / name).getroot()
+        assert root.tag == "{http://www.w3.org/2000/svg}svg", (name, root.tag)
+        assert len(root) > 0  # not an empty drawing
     text = (out / "report.md").read_text(encoding="utf-8")
     assert "Comparison with the article" not in text and "864" not in text
     assert not [t for t in _markdown_targets(text) if not (out / t).is_file()]
+    assert sorted(re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)) == figures
 
 
 def test_only_the_article_case_is_compared_and_a_run_down_is_refused(tmp_path):
