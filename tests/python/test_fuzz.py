@@ -13,9 +13,11 @@ the settled orbit, a step budget), so the suite costs seconds. ``make test`` run
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import warnings
+from collections import Counter
 
 import mrsfd
 import numpy as np
@@ -61,9 +63,34 @@ def near(value: float, decades: float = 0.5) -> st.SearchStrategy:
     return st.floats(-decades, decades).map(lambda e: value * 10.0**e)
 
 
+def weighted(*choices: tuple[int, st.SearchStrategy]) -> st.SearchStrategy:
+    """Each strategy in proportion to its weight. ``st.one_of`` cannot weight: it flattens nested
+    ``one_of``s into one uniform choice among all their branches, so ``one_of(p, p, p, wild)``
+    with six branches in ``wild`` gave ``p`` one time in three, not three in four."""
+    total = sum(weight for weight, _ in choices)
+
+    def pick(k: int) -> st.SearchStrategy:
+        for weight, strategy in choices:
+            if k < weight:
+                return strategy
+            k -= weight
+        raise AssertionError(k)
+
+    return st.integers(0, total - 1).flatmap(pick)
+
+
 def mostly(plausible: st.SearchStrategy) -> st.SearchStrategy:
     """``plausible`` three times in four, any wild value otherwise."""
-    return st.one_of(plausible, plausible, plausible, wild)
+    return weighted((3, plausible), (1, wild))
+
+
+def half_plausible(plausible: dict, **hostile: st.SearchStrategy) -> st.SearchStrategy:
+    """Keyword arguments: half the time every one drawn from ``plausible``, otherwise each from
+    its ``hostile`` strategy (default ``mostly`` its plausible one). One choice per example
+    holds the share of plausible calls steady; Hypothesis's draws within an example are not
+    independent, so a product of per-argument chances swings widely between runs."""
+    wild_ones = {k: hostile.get(k, mostly(v)) for k, v in plausible.items()}
+    return weighted((1, st.fixed_dictionaries(plausible)), (1, st.fixed_dictionaries(wild_ones)))
 
 
 @st.composite
@@ -133,6 +160,15 @@ speeds = st.one_of(
 )
 
 
+#: The outcomes of the property that is running, one per example: "result" or the error's type.
+_outcomes: Counter[str] = Counter()
+
+
+def _outcome(name: str) -> None:
+    _outcomes[name] += 1
+    event(name)  # --hypothesis-show-statistics shows them too
+
+
 def _call(make):
     """Build inputs and run; a documented error is a fine outcome, any other is a failure."""
     try:
@@ -141,15 +177,51 @@ def _call(make):
             result = make()
     except BaseException as error:  # noqa: BLE001 - classifying is the point
         assert _is_documented(error), f"{type(error).__name__}: {error}"
-        event(type(error).__name__)  # --hypothesis-show-statistics tells the outcomes apart
+        _outcome(type(error).__name__)
         return None
-    event("result")
+    _outcome("result")
     return result
+
+
+def at_least(**shares: float):
+    """Run the property, then require each named outcome in at least its share of the examples,
+    so that a generator drifting towards errors (the flattened ``one_of`` ran the result branch
+    of the film force on 3 % of examples) fails instead of leaving a branch nearly untested.
+
+    Hypothesis's examples are not independent draws: over 3 to 11 runs of 100 examples a
+    property's result share swung by ±10 % or more (simulate 17–40 %, batch 24–32 %, optimize
+    42–78 %, every point 54–66 %, film force 41–62 % with contact 6–27 %, options 17–37 %,
+    configuration 19–20 %), so each floor lies below the lowest share measured and above what
+    the flattened ``one_of`` gave (simulate 10 %, batch 11 %, optimize 0–4 %, every point 25 %,
+    film force 3–4 % with contact 1 %, options 6 %). With fewer than 100 examples
+    (``MRSFD_FUZZ_EXAMPLES``) the shares are too noisy to bound and only the outcomes are checked.
+    """
+
+    def decorate(test):
+        @functools.wraps(test)
+        def checked(*args, **kwargs):
+            _outcomes.clear()
+            test(*args, **kwargs)
+            total = sum(_outcomes.values())
+            assert total > 0, "the property never ran"
+            if EXAMPLES < 100:
+                return
+            for outcome, minimum in shares.items():
+                share = _outcomes[outcome] / total
+                assert share >= minimum, (
+                    f"{outcome} in {share:.1%} of {total} examples (at least {minimum:.0%} "
+                    f"expected): {dict(_outcomes)}"
+                )
+
+        return checked
+
+    return decorate
 
 
 # The properties.
 
 
+@at_least(result=0.12)
 @fuzz
 @given(model=models(), current=currents, speed=speeds, psi=near(240.0), span=st.floats(1e-3, 0.1))
 def test_simulate_gives_finite_numbers_or_a_documented_error(model, current, speed, psi, span):
@@ -197,6 +269,7 @@ options_fields = st.fixed_dictionaries(
 )
 
 
+@at_least(result=0.10)
 @fuzz
 @given(fields=options_fields)
 def test_options_are_checked_by_name(fields):
@@ -214,15 +287,14 @@ def test_options_are_checked_by_name(fields):
         assert math.isfinite(result.max_radial_displacement_m)
 
 
-arrays = st.one_of(
-    st.lists(mostly(st.floats(10.1, 10.35)), min_size=0, max_size=4),
-    st.lists(st.floats(10.1, 10.35), min_size=1, max_size=4),
-    st.lists(st.floats(10.1, 10.35), min_size=1, max_size=4),
-    wild,
-    st.just("10.5"),
+arrays = weighted(
+    (1, st.lists(mostly(st.floats(10.1, 10.35)), min_size=0, max_size=4)),
+    (2, st.lists(st.floats(10.1, 10.35), min_size=1, max_size=4)),
+    (1, st.one_of(wild, st.just("10.5"))),
 )
 
 
+@at_least(result=0.15)
 @fuzz
 @given(
     start=arrays,
@@ -266,19 +338,30 @@ def _search(start, edges, accuracy, budget, psi, method) -> mrsfd.OptimizationRe
     )
 
 
+_search_arguments = {
+    "start": st.tuples(st.floats(10.1, 10.3), st.floats(0.0, 0.2)),
+    "edges": st.tuples(st.floats(0.01, 0.2), st.floats(0.01, 0.2)),
+    "accuracy": st.floats(0.005, 0.2),
+    "budget": st.integers(1, 3),  # a result is a search: keep it short
+    "method": st.sampled_from(["evolution", "nelder-mead"]),
+}
+
+
+@at_least(result=0.25)
 @fuzz
 @given(
-    start=mostly(st.tuples(st.floats(10.1, 10.3), st.floats(0.0, 0.2))),
-    edges=mostly(st.tuples(st.floats(0.01, 0.2), st.floats(0.01, 0.2))),
-    accuracy=mostly(st.floats(0.005, 0.2)),
-    budget=mostly(st.integers(-1, 6)),
+    arguments=half_plausible(
+        _search_arguments,
+        budget=mostly(st.integers(-1, 6)),
+        method=st.sampled_from(["evolution", "nelder-mead", "bogus"]),
+    ),
     psi=near(240.0),
-    method=st.sampled_from(["evolution", "nelder-mead", "bogus"]),
 )
-def test_optimize_gives_a_finite_optimum_or_a_documented_error(
-    start, edges, accuracy, budget, psi, method
-):
-    result = _call(lambda: _search(start, edges, accuracy, budget, psi, method))
+def test_optimize_gives_a_finite_optimum_or_a_documented_error(arguments, psi):
+    """Half the examples plausible throughout: five arguments each mostly plausible gave a
+    result in 5 to 35 % of 100 examples from one run to the next, too few to bound."""
+    result = _call(lambda: _search(psi=psi, **arguments))
+    budget = arguments["budget"]
     if result is not None:
         assert math.isfinite(result.R_um) and math.isfinite(result.T_s)
         assert 0 < result.evaluations <= budget
@@ -303,6 +386,7 @@ def test_plausible_searches_give_a_finite_optimum_within_budget(
     assert t_lo <= result.T_s <= t_hi and dt_lo <= result.dT_s <= dt_hi
 
 
+@at_least(result=0.35)
 @fuzz
 @given(
     points=st.lists(
@@ -338,6 +422,7 @@ def test_every_point_of_a_batch_gets_its_own_status(points):
                 assert row["message"]
 
 
+@at_least(result=0.25, ContactError=0.03)
 @fuzz
 @given(
     current=mostly(st.floats(0.0, 2.0)),
@@ -353,6 +438,7 @@ def test_the_film_force_is_finite_or_a_documented_error(current, position, veloc
         assert np.isfinite(force.jacobian_n_s_per_m).all()
 
 
+@at_least(result=0.20)
 @fuzz
 @given(
     model=models(),
@@ -396,6 +482,7 @@ toml_values = st.one_of(
 )
 
 
+@at_least(result=0.10)
 @fuzz
 @given(
     line=st.sampled_from(_KEYED),
@@ -443,10 +530,12 @@ flags = st.lists(
 )
 
 
+@at_least()
 @fuzz
 @given(args=flags)
 def test_the_command_line_always_ends_with_an_exit_code(args, capsys):
     code = main(["simulate", "--t-end", "10.4", *args])
+    _outcome("result" if code == 0 else f"exit {code}")
     _, err = capsys.readouterr()
     assert code in (0, 1, 2), err
     assert "Traceback" not in err and "internal error" not in err
