@@ -11,7 +11,7 @@
     mrsfd critical-speeds [--config FILE] [--json]
     mrsfd frequency-response [--config FILE] [--currents A,A,...] [--speeds START:STOP:N]
                    [--json] [--csv FILE] [--plot FILE]
-    mrsfd reproduce [--config FILE] [--out DIR] [--quick] [--html] [--formats png,pdf]
+    mrsfd reproduce [--config FILE] [--out DIR] [--force] [--quick] [--html] [--formats png,pdf]
     mrsfd sweep [STUDY.toml] [--config FILE] [--param NAME=VALUES]... [--design grid|random|lhs]
                 [--samples N] [--seed S] --out PATH.parquet
                 [--scheduler ADDRESS | --dask-local N] [--chunk-size N] [--json]
@@ -863,7 +863,17 @@ def _add_reproduce_parser(commands: Any) -> None:
     )
     rep.add_argument("--config", metavar="FILE", help="TOML configuration (model, speed, options)")
     rep.add_argument(
-        "--out", metavar="DIR", default="mrsfd-report", help="output folder (mrsfd-report)"
+        "--out",
+        metavar="DIR",
+        default="mrsfd-report",
+        help="output folder (mrsfd-report): new, empty or an earlier study's, whose files are "
+        "removed first",
+    )
+    rep.add_argument(
+        "--force",
+        action="store_true",
+        help="write into a folder that holds other files too (they stay, unless the study "
+        "writes one of the same name)",
     )
     rep.add_argument(
         "--quick",
@@ -892,8 +902,10 @@ _name_list.__name__ = "comma-separated list of names"
 
 
 def _reproduce(args: argparse.Namespace) -> None:
-    from mrsfd.study import reproduce
+    from mrsfd.study import FolderInUseError, reproduce
 
+    if not args.out.strip():  # '' would be the current folder
+        raise UsageError("--out is empty: give the report's folder, e.g. --out mrsfd-report")
     config = _config(args)
     try:
         with _StudyProgress(sys.stdout.isatty()) as progress:
@@ -904,7 +916,13 @@ def _reproduce(args: argparse.Namespace) -> None:
                 html=args.html,
                 formats=args.formats,
                 on_event=progress.event,
+                force=args.force,
             )
+    except FolderInUseError as exc:
+        raise UsageError(
+            f"--out {exc.folder}: {exc.reason()}; choose a new or empty folder, or add --force "
+            f"to write into it"
+        ) from None
     except OSError as exc:
         where = exc.filename or args.out
         raise OutputError(f"cannot write the report to {where}: {exc.strerror or exc}") from None

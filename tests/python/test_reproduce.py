@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -23,6 +24,7 @@ import mrsfd
 import numpy as np
 import pytest
 from mrsfd.study import steps
+from mrsfd.study.output import MANIFEST, FolderInUseError, OutputFolder
 
 FIGURES = (
     "schedules",
@@ -108,7 +110,9 @@ def test_every_promised_file_is_written(study, results):
     empty = [name for name in PROMISED if (out / name).stat().st_size == 0]
     assert not empty, empty
     on_disk = {p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()} - {SCREENSHOT}
-    assert on_disk == set(PROMISED)  # nothing unlisted, no temporary left behind
+    assert on_disk == {*PROMISED, MANIFEST}  # nothing unlisted, no temporary left behind
+    manifest = json.loads((out / MANIFEST).read_text(encoding="utf-8"))
+    assert sorted(manifest["files"]) == sorted(PROMISED)  # what a later study will remove
     assert set(results["files"]) == set(PROMISED)
     assert results["complete"] is True and results["quick"] is False and results["article"] is True
 
@@ -347,6 +351,9 @@ def test_ctrl_c_stops_the_study_with_one_line_and_keeps_what_was_written(tmp_pat
     assert "interrupted" in text
     assert not [t for t in _markdown_targets(text) if not (out / t).is_file()]
     assert not [p for p in out.rglob(".*") if p.is_file()]  # no temporary file left
+    on_disk = {p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()}
+    manifest = json.loads((out / MANIFEST).read_text(encoding="utf-8"))
+    assert on_disk - {MANIFEST} <= set(manifest["files"])  # a later study removes them all
 
 
 OTHER_ROTOR = """
@@ -366,15 +373,19 @@ t_end_s = 8.0
 """
 
 
-def test_another_rotor_runs_the_same_study_without_the_comparison(tmp_path):
+def test_another_rotor_runs_the_same_study_without_the_comparison(study, tmp_path):
     """The tutorial's rotor from a file: the article's choices scale with its run-up
     (mrsfd.study.steps), and the comparison with the article is left out; ``--formats svg``
-    writes every figure as SVG (XML, nothing else), which the report shows."""
+    writes every figure as SVG (XML, nothing else), which the report shows. It is written
+    into a copy of the full study's folder: none of that study's files (PNG and PDF figures,
+    the comparison, ...) is left beside the new report."""
     from xml.etree import ElementTree
 
     config = tmp_path / "my_rotor.toml"
     config.write_text(OTHER_ROTOR, encoding="utf-8")
     out = tmp_path / "report"
+    shutil.copytree(study[0], out, ignore=shutil.ignore_patterns(SCREENSHOT))
+    assert (out / "tables/comparison.csv").is_file() and list(out.rglob("*.pdf"))
     done = _mrsfd(
         "reproduce", "--config", str(config), "--quick", "--formats", "svg", "--out", str(out)
     )
@@ -398,6 +409,10 @@ def test_another_rotor_runs_the_same_study_without_the_comparison(tmp_path):
     assert "Comparison with the article" not in text and "864" not in text
     assert not [t for t in _markdown_targets(text) if not (out / t).is_file()]
     assert sorted(re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)) == figures
+    on_disk = {p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()}
+    assert on_disk == {*data["files"], MANIFEST}  # the earlier study's files are gone
+    assert not (out / "report.html").exists() and not list(out.rglob("*.png"))
+    assert {p.name for p in out.iterdir() if p.is_dir()} == {"figures", "tables", "histories"}
 
 
 def test_only_the_article_case_is_compared_and_a_run_down_is_refused(tmp_path):
@@ -437,3 +452,103 @@ def test_a_folder_that_cannot_be_made_is_a_one_line_error(tmp_path):
     assert done.returncode == 1
     assert done.stderr.startswith("mrsfd: error: cannot write the report to ")
     assert len(done.stderr.splitlines()) == 1
+
+
+# ---- an existing output folder ---------------------------------------------------------------
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    return {
+        p.relative_to(folder).as_posix(): p.read_bytes() for p in folder.rglob("*") if p.is_file()
+    }
+
+
+def test_a_folder_with_other_files_is_refused_before_anything_runs(tmp_path):
+    """A report.md and figures/radial.png of the user's: refused by name, with --force
+    suggested, and nothing in the folder changed (no manifest, no figure)."""
+    out = tmp_path / "mine"
+    (out / "figures").mkdir(parents=True)
+    (out / "report.md").write_text("my notes\n", encoding="utf-8")
+    (out / "figures/radial.png").write_bytes(b"my figure")
+    before = _files(out)
+    done = _mrsfd("reproduce", "--quick", "--out", str(out))
+    assert done.returncode == 2, done.stderr
+    (line,) = done.stderr.splitlines()
+    assert line.startswith(f"mrsfd: error: --out {out}: holds files that are not an earlier ")
+    assert "(figures/radial.png, report.md)" in line and "--force" in line
+    assert _files(out) == before and done.stdout == ""
+    with pytest.raises(FolderInUseError, match="force=True") as error:
+        mrsfd.reproduce(out_dir=out, quick=True)
+    assert isinstance(error.value, mrsfd.InvalidInputError)
+    assert error.value.others == ["figures/radial.png", "report.md"]
+    assert _files(out) == before
+
+
+def test_an_empty_out_is_refused_by_name(tmp_path):
+    done = _mrsfd("reproduce", "--quick", "--out", "", cwd=tmp_path)
+    assert done.returncode == 2
+    assert done.stderr.splitlines() == [
+        "mrsfd: error: --out is empty: give the report's folder, e.g. --out mrsfd-report"
+    ]
+    with pytest.raises(mrsfd.InvalidInputError, match="invalid out_dir: ''"):
+        mrsfd.reproduce(out_dir="", quick=True)
+    assert list(tmp_path.iterdir()) == []
+
+
+def _earlier_study(folder: Path, files: list[str]) -> None:
+    """A folder as a study leaves it: its files and the manifest that lists them."""
+    for name in files:
+        (folder / name).parent.mkdir(parents=True, exist_ok=True)
+        (folder / name).write_text(name, encoding="utf-8")
+    manifest = {"written_by": "mrsfd reproduce", "version": mrsfd.__version__, "files": files}
+    (folder / MANIFEST).write_text(json.dumps(manifest), encoding="utf-8")
+
+
+def test_an_earlier_studys_files_and_only_they_are_removed(tmp_path):
+    """The files its manifest lists and the temporaries a killed study left go, with the
+    folders they leave empty; a file of the user's is refused without force and kept with it;
+    a manifest's entry outside the folder or through a link is never removed."""
+    out = tmp_path / "study"
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    (outside / "x.png").write_text("keep", encoding="utf-8")
+    (tmp_path / "escape.txt").write_text("keep", encoding="utf-8")
+    _earlier_study(out, ["report.md", "figures/radial.svg", "tables/table2.csv"])
+    (out / "figures/.radial.svg.a1b2c3d4").write_text("half", encoding="utf-8")
+    out_manifest = json.loads((out / MANIFEST).read_text(encoding="utf-8"))
+    out_manifest["files"] += ["../escape.txt", "link/x.png", str(outside / "x.png")]
+    (out / MANIFEST).write_text(json.dumps(out_manifest), encoding="utf-8")
+
+    clean = OutputFolder(out, ("png",), False)  # only the earlier study's files: taken
+    (out / "link").symlink_to(outside, target_is_directory=True)
+    (out / "tables/mine.csv").write_text("mine", encoding="utf-8")
+    with pytest.raises(FolderInUseError) as error:
+        OutputFolder(out, ("png",), False)
+    assert error.value.others == ["link", "tables/mine.csv"]
+
+    forced = OutputFolder(out, ("png",), False, force=True)
+    forced.prepare()
+    assert _files(out) == {  # (rglob does not follow the link)
+        "tables/mine.csv": b"mine",
+        MANIFEST: (out / MANIFEST).read_bytes(),
+    }
+    assert not (out / "figures").exists()  # emptied, removed; tables/ keeps the user's file
+    assert json.loads((out / MANIFEST).read_text(encoding="utf-8"))["files"] == []
+    assert (outside / "x.png").read_text() == "keep" and (tmp_path / "escape.txt").exists()
+    assert clean._earlier  # (built before the user's files: it had found only the study's)
+
+
+def test_a_folder_without_a_study_manifest_is_not_an_earlier_study(tmp_path):
+    """A manifest.json that mrsfd did not write, or none, makes nothing removable."""
+    out = tmp_path / "other"
+    out.mkdir()
+    (out / MANIFEST).write_text('{"files": ["data.csv"]}', encoding="utf-8")
+    (out / "data.csv").write_text("1,2\n", encoding="utf-8")
+    with pytest.raises(FolderInUseError) as error:
+        OutputFolder(out, ("png",), False)
+    assert error.value.others == ["data.csv", MANIFEST]
+    OutputFolder(out, ("png",), False, force=True).prepare()
+    assert (out / "data.csv").read_text() == "1,2\n"
+    OutputFolder(tmp_path / "new", ("png",), False).prepare()  # a new folder: made
+    assert _files(tmp_path / "new").keys() == {MANIFEST}
+    OutputFolder(tmp_path / "new", ("png",), False)  # and then an earlier study's

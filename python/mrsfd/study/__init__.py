@@ -32,7 +32,7 @@ from mrsfd.config import Config, load_config
 from mrsfd.errors import Interrupted, InvalidInputError, _of_type
 from mrsfd.phase import ramp_speed
 from mrsfd.study import article, report, steps
-from mrsfd.study.output import FORMATS, OutputFolder, Stopped
+from mrsfd.study.output import FORMATS, FolderInUseError, OutputFolder, Stopped
 from mrsfd.study.steps import RunDown, StudySettings
 from mrsfd.study.waterfall import Waterfall, waterfall
 from mrsfd.study.writer import BackgroundWriter
@@ -46,7 +46,14 @@ if TYPE_CHECKING:
     from mrsfd.results import SimulationResult
     from mrsfd.study.steps import ContourMap
 
-__all__ = ["StepRecord", "StudyEvent", "StudyResult", "StudySettings", "reproduce"]
+__all__ = [
+    "FolderInUseError",
+    "StepRecord",
+    "StudyEvent",
+    "StudyResult",
+    "StudySettings",
+    "reproduce",
+]
 
 
 @dataclass(frozen=True)
@@ -280,6 +287,7 @@ def reproduce(
     html: bool = False,
     formats: Sequence[str] = ("png", "pdf"),
     on_event: Callable[[StudyEvent], None] | None = None,
+    force: bool = False,
 ) -> StudyResult:
     """Run the article's study for ``config`` and write it into ``out_dir``.
 
@@ -291,7 +299,9 @@ def reproduce(
         Table 1 and of the run cases. The comparison with the article is made when the model,
         the speed and the phase are the article's.
     out_dir
-        The folder to write into (made if missing; files of the same names are replaced).
+        The folder to write into: new, empty or an earlier study's, whose files (those its
+        ``manifest.json`` lists) are removed first; a folder with other files in it is refused
+        (``FolderInUseError``, an ``InvalidInputError``) before anything is computed.
     quick
         The coarse study: Table 2 for the configuration's phase only, 26 speeds in the
         frequency response instead of 101, an 11 × 11 map of R(T, ΔT) instead of 25 × 25.
@@ -301,6 +311,9 @@ def reproduce(
         The figure formats, from ``"png"``, ``"pdf"``, ``"svg"``.
     on_event
         Called with a :class:`StudyEvent` when each step starts and finishes.
+    force
+        Write into a folder that holds other files too: the earlier study's files are removed
+        as always, the others stay (replaced where the study writes a file of the same name).
 
     Returns
     -------
@@ -317,7 +330,8 @@ def reproduce(
     config = _load(config)
     chosen = _check_formats(formats)
     settings = StudySettings.for_config(config, quick=bool(quick))
-    out = OutputFolder(out_dir, chosen, bool(html))
+    out = OutputFolder(out_dir, chosen, bool(html), force=bool(force))
+    out.prepare()
     study = StudyResult(
         config=config,
         settings=settings,

@@ -1,6 +1,14 @@
 """The output folder of a study: every file is written atomically (a temporary file beside it,
 then ``os.replace``), so an interrupted study leaves whole files or none, and the folder keeps
-the list of what it wrote."""
+the list of what it wrote.
+
+The list is ``manifest.json``, each file named in it before the file is made. A folder is
+taken only if it is new, empty, or an earlier study's (every file in it named by its manifest);
+an earlier study's files are removed before the new study writes (so no figure of another
+format or step is left beside the new report), and nothing else is touched. A folder holding
+other files is refused by name unless ``force``, which writes into it anyway (the earlier
+study's files still go; the others stay unless the study writes a file of the same name).
+"""
 
 from __future__ import annotations
 
@@ -8,16 +16,20 @@ import io
 import json
 import math
 import os
+import re
 import tempfile
+import threading
 from collections.abc import Callable
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import TYPE_CHECKING, Any
+
+from mrsfd.errors import InvalidInputError
 
 if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
 
-__all__ = ["FORMATS", "OutputFolder", "Stopped", "json_ready"]
+__all__ = ["FORMATS", "MANIFEST", "FolderInUseError", "OutputFolder", "Stopped", "json_ready"]
 
 #: The figure formats a study can write.
 FORMATS = ("png", "pdf", "svg")
@@ -26,14 +38,58 @@ FORMATS = ("png", "pdf", "svg")
 CSV_DIGITS = 12
 
 
+#: The list of the files a study wrote, in its folder (module docstring).
+MANIFEST = "manifest.json"
+#: What the manifest says wrote it.
+_WRITER = "mrsfd reproduce"
+#: A temporary file of ``_atomic`` (tempfile.mkstemp's prefix ``.<name>.`` and 8 characters).
+_TEMPORARY = re.compile(r"^\.(?P<name>.+)\.[a-z0-9_]{8}$")
+#: How many of the other files a refusal names.
+_NAMED = 5
+
+
 class Stopped(Exception):
     """Raised instead of writing a file once the folder is stopped (an interrupted study)."""
 
 
-class OutputFolder:
-    """A folder that the study writes into; paths are relative to it, with forward slashes."""
+class FolderInUseError(InvalidInputError):
+    """The output folder holds files that no earlier study wrote (and ``force`` is off)."""
 
-    def __init__(self, root: str | os.PathLike[str], formats: tuple[str, ...], html: bool):
+    def __init__(self, folder: Path, others: list[str]) -> None:
+        self.folder = folder
+        #: The files that are not an earlier study's, relative to the folder.
+        self.others = others
+        super().__init__(
+            f"invalid out_dir: {str(folder)!r} {self.reason()}; choose a new or empty folder, "
+            f"or pass force=True to write into it"
+        )
+
+    def reason(self) -> str:
+        shown = ", ".join(self.others[:_NAMED])
+        more = f" and {len(self.others) - _NAMED} more" if len(self.others) > _NAMED else ""
+        return f"holds files that are not an earlier study's ({shown}{more})"
+
+
+class OutputFolder:
+    """A folder that the study writes into; paths are relative to it, with forward slashes.
+
+    Built, it has only looked (a folder it may not take is refused here); ``prepare`` removes
+    an earlier study's files and makes the folder.
+    """
+
+    def __init__(
+        self,
+        root: str | os.PathLike[str],
+        formats: tuple[str, ...],
+        html: bool,
+        *,
+        force: bool = False,
+    ):
+        if not os.fspath(root).strip():
+            raise InvalidInputError(
+                f"invalid out_dir: {os.fspath(root)!r} (allowed: the path of a folder, e.g. "
+                f"'mrsfd-report'; an empty path would be the current folder)"
+            )
         self.root = Path(root)
         self.formats = formats
         self.html = html
@@ -43,7 +99,33 @@ class OutputFolder:
         self.png: dict[str, bytes] = {}
         #: Set from another thread to stop the writing before the next file.
         self.stopped = False
+        #: Every file this study has made or is making (its manifest), relative to the root.
+        self._listed: list[str] = []
+        self._lock = threading.Lock()
+        #: An earlier study's files and temporaries, removed by ``prepare``.
+        self._earlier, others = _survey(self.root)
+        if others and not force:
+            raise FolderInUseError(self.root, others)
+
+    def prepare(self) -> None:
+        """Remove the earlier study's files (and folders they leave empty), make the folder
+        and start this study's manifest."""
+        emptied: set[Path] = set()
+        for relative in self._earlier:
+            path = self.root / relative
+            try:
+                path.unlink()
+            except FileNotFoundError:
+                pass
+            emptied.update(p for p in path.parents if self.root in p.parents)
+        for folder in sorted(emptied, key=lambda p: len(p.parts), reverse=True):
+            try:
+                folder.rmdir()  # only if empty: another file in it stays, with its folder
+            except OSError:
+                pass
+        self._earlier = []
         self.root.mkdir(parents=True, exist_ok=True)
+        self._write_manifest()
 
     def exists(self, relative: str) -> bool:
         return (self.root / relative).is_file()
@@ -88,6 +170,7 @@ class OutputFolder:
     def _atomic(self, relative: str, write: Callable[[Any], object]) -> None:
         if self.stopped:
             raise Stopped(relative)
+        self._list(relative)  # before the file exists: a killed study's files are all listed
         target = self.root / relative
         target.parent.mkdir(parents=True, exist_ok=True)
         handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
@@ -104,6 +187,78 @@ class OutputFolder:
             raise
         if relative not in self.files:
             self.files.append(relative)
+
+    def _list(self, relative: str) -> None:
+        with self._lock:
+            if relative not in self._listed:
+                self._listed.append(relative)
+                self._write_manifest()
+
+    def _write_manifest(self) -> None:
+        from mrsfd import __version__
+
+        data = {"written_by": _WRITER, "version": __version__, "files": self._listed}
+        text = json.dumps(data, indent=1, ensure_ascii=False) + "\n"
+        handle, temporary = tempfile.mkstemp(dir=self.root, prefix=f".{MANIFEST}.")
+        try:
+            os.fchmod(handle, 0o644)
+            with os.fdopen(handle, "w", encoding="utf-8") as f:
+                f.write(text)
+            os.replace(temporary, self.root / MANIFEST)
+        except BaseException:
+            try:
+                os.unlink(temporary)
+            except OSError:
+                pass
+            raise
+
+
+def _survey(root: Path) -> tuple[list[str], list[str]]:
+    """What ``root`` holds: (an earlier study's files and temporaries, every other file), both
+    relative to it. A file counts as the earlier study's only if its manifest names it and it
+    is reached from the folder without ``..`` or a link; links are never followed."""
+    if not root.is_dir():
+        return [], []  # missing (made later) or not a folder (mkdir names the error)
+    named = _manifest_files(root)
+    listed = set() if named is None else {f for f in named if _inside(root, f)} | {MANIFEST}
+    earlier, others = [], []
+    for folder, dirs, names in os.walk(root):
+        base = Path(folder)
+        links = sorted(d for d in dirs if (base / d).is_symlink())
+        dirs[:] = sorted(d for d in dirs if d not in links)
+        for name in sorted(names) + links:
+            relative = (base / name).relative_to(root).as_posix()
+            temporary = _TEMPORARY.match(name)
+            of = (
+                (PurePosixPath(relative).parent / temporary["name"]).as_posix() if temporary else ""
+            )
+            (earlier if relative in listed or of in listed else others).append(relative)
+    return sorted(earlier), sorted(others)
+
+
+def _manifest_files(root: Path) -> list[str] | None:
+    """The files the study in ``root`` listed, or None if no study's manifest is there."""
+    try:
+        data = json.loads((root / MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or data.get("written_by") != _WRITER:
+        return None
+    files = data.get("files")
+    return [f for f in files if isinstance(f, str)] if isinstance(files, list) else None
+
+
+def _inside(root: Path, relative: str) -> bool:
+    """Whether ``relative`` names a path under ``root`` through folders that are not links."""
+    path = PurePosixPath(relative)
+    if path.is_absolute() or not path.parts or any(p in (".", "..") for p in path.parts):
+        return False
+    folder = root
+    for part in path.parts[:-1]:
+        folder = folder / part
+        if folder.is_symlink():
+            return False
+    return True
 
 
 def json_ready(value: Any) -> Any:
