@@ -62,6 +62,7 @@ COMPUTE = {
     "design": (mrsfd.design, "design"),
     "rotor simulate": (mrsfd.general, "simulate_rotor"),
     "rotor response": (mrsfd.general, "steady_response_rotor"),
+    "rotor sweep": (mrsfd.general, "sweep_rotor"),
 }
 
 
@@ -73,6 +74,8 @@ def _argv(command: str, flag: str, path: str, rotor_toml: Path) -> list[str]:
         return ["rotor", "simulate", str(rotor_toml), flag, path]
     if command == "rotor response":
         return ["rotor", "response", str(rotor_toml), "--speeds", "180:240:2", flag, path]
+    if command == "rotor sweep":
+        return ["rotor", "sweep", str(rotor_toml), "--param", "T=10.4,10.5", flag, path]
     return [command, flag, path]
 
 
@@ -85,6 +88,7 @@ OUTPUTS = [
     ("design", "--plot", ".png"),
     ("rotor simulate", "--plot", ".png"),
     ("rotor response", "--csv", ".csv"),
+    ("rotor sweep", "--out", ".parquet"),
 ]
 
 
@@ -127,7 +131,7 @@ def test_a_format_we_cannot_write_is_named_with_the_allowed_suffixes(
 ):
     owner, name = COMPUTE[command]
     monkeypatch.setattr(owner, name, lambda *a, **k: pytest.fail("computed"))
-    wrong = {".csv": ".parquet", ".png": ".bmp", ".toml": ".json"}[suffix]
+    wrong = {".csv": ".parquet", ".png": ".bmp", ".toml": ".json", ".parquet": ".json"}[suffix]
     path = tmp_path / f"x{wrong}"
     assert main(_argv(command, flag, str(path), rotor_toml)) == 1
     err = capsys.readouterr().err

@@ -119,8 +119,9 @@ def _add_sweep(verbs: Any, common: Any) -> None:
 
 
 def _sweep(args: argparse.Namespace) -> None:
-    from mrsfd.cli import UsageError
+    from mrsfd.cli import UsageError, _check_outputs, _write_outputs
     from mrsfd.general import sweep_rotor
+    from mrsfd.outputs import CSV, PARQUET
 
     params: dict[str, str] = {}
     for item in args.param:
@@ -130,6 +131,7 @@ def _sweep(args: argparse.Namespace) -> None:
         params[name.strip()] = values.strip()
     if not params:
         raise UsageError("give at least one --param NAME=VALUES")
+    _check_outputs(("--out", args.out, CSV + PARQUET))
     rows = sweep_rotor(
         _model(args),
         params,
@@ -139,11 +141,11 @@ def _sweep(args: argparse.Namespace) -> None:
         samples=args.samples,
         seed=args.seed,
     )
+    failed = []
     if args.out:
-        if args.out.endswith(".csv"):
-            rows.to_csv(args.out, index=False)
-        else:
-            rows.to_parquet(args.out, index=False)
+        parquet = args.out.endswith(PARQUET)
+        write = rows.to_parquet if parquet else rows.to_csv
+        failed = _write_outputs([("--out", args.out, lambda f: write(f, index=False))])
     ok = rows[rows.status == 0]
     best = ok.nsmallest(1, "R_um")
     if args.json:
@@ -155,6 +157,7 @@ def _sweep(args: argparse.Namespace) -> None:
         print(f"{len(ok)} of {len(rows)} points ran; smallest R = {b['R_um']:.3f} μm at {shown}")
     else:
         print(f"0 of {len(rows)} points ran")
+    _raise_unwritten(failed)
 
 
 def _model(args: argparse.Namespace) -> Any:
