@@ -73,7 +73,6 @@ PROMISED = [
 ]
 #: What the Chromium test adds to the folder.
 SCREENSHOT = "report-screenshot.png"
-CHROMIUM = Path("/usr/bin/chromium")
 
 
 def _mrsfd(*args: str, **kwargs) -> subprocess.CompletedProcess:
@@ -281,22 +280,118 @@ def test_the_csv_tables_hold_the_json_numbers(study, results):
     assert history["radial_m"].max() == pytest.approx(one_amp.radial_m.max(), rel=1e-11)
 
 
+def _find_chromium() -> Path | None:
+    """A Chromium to drive: ``MRSFD_CHROMIUM``, one on the PATH, or Playwright's own."""
+    named = os.environ.get("MRSFD_CHROMIUM")
+    if named:
+        return Path(named)
+    for name in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
+        found = shutil.which(name)
+        if found:
+            return Path(found)
+    return _playwright_chromium()
+
+
+def _playwright_chromium() -> Path | None:
+    """The browser ``python -m playwright install chromium`` puts in place, if it did."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        bundled = Path(pw.chromium.executable_path)
+    return bundled if bundled.is_file() else None
+
+
 def _ensure_chromium() -> Path:
-    """Debian's chromium; the suite runs as root and installs it when it is missing."""
-    if not CHROMIUM.exists():
-        for command in (["apt-get", "update"], ["apt-get", "install", "-y", "chromium"]):
-            done = subprocess.run(command, capture_output=True, text=True, timeout=900)
-            assert done.returncode == 0, f"{' '.join(command)} failed: {done.stderr[-2000:]}"
-    assert CHROMIUM.exists(), "no /usr/bin/chromium after installing the chromium package"
-    return CHROMIUM
+    """A Chromium for the HTML report test. The CI (``make test`` as root on Debian, see
+    .ci/run) has none at first: Debian's ``chromium`` package is installed then. Where that
+    cannot be done the test fails with one message saying what to install, not apt's output."""
+    found = _find_chromium()
+    if found is not None:
+        if not (found.is_file() and os.access(found, os.X_OK)):
+            pytest.fail(f"MRSFD_CHROMIUM={found} is not an executable file", pytrace=False)
+        return found
+    why = _install_debian_chromium()
+    found = None if why else _find_chromium()
+    if found is None:
+        pytest.fail(
+            "the HTML report test needs Chromium and none was found (MRSFD_CHROMIUM unset, no "
+            f"chromium on the PATH, no Playwright browser) or could be installed: "
+            f"{why or 'the chromium package installed no chromium command'}. "
+            "Install one (apt-get install chromium, or python -m playwright install chromium) "
+            "or set MRSFD_CHROMIUM to its path.",
+            pytrace=False,
+        )
+    return found
 
 
-def test_the_html_report_opens_in_headless_chromium(study):
-    """Every image loads, nothing is fetched from the network, no console error; the
-    screenshot is kept beside the report."""
+def _install_debian_chromium() -> str | None:
+    """Install Debian's chromium (as root with apt-get); None, or what went wrong in a line."""
+    if shutil.which("apt-get") is None:
+        return "there is no apt-get here"
+    if os.geteuid() != 0:
+        return "apt-get needs root and the suite does not run as root"
+    for command in (["apt-get", "update"], ["apt-get", "install", "-y", "chromium"]):
+        env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
+        try:
+            done = subprocess.run(command, capture_output=True, text=True, timeout=900, env=env)
+        except subprocess.TimeoutExpired:
+            return f"'{' '.join(command)}' took more than 15 minutes"
+        if done.returncode != 0:
+            errors = [line for line in done.stderr.splitlines() if line.startswith(("E:", "W:"))]
+            last = (errors or done.stderr.strip().splitlines() or ["no message"])[-1]
+            return f"'{' '.join(command)}' exited {done.returncode} ({last.strip()})"
+    return None
+
+
+@pytest.mark.parametrize(
+    "apt_get, root, reason",
+    [
+        (False, True, "there is no apt-get here"),
+        (True, False, "apt-get needs root and the suite does not run as root"),
+        (True, True, "'apt-get install -y chromium' exited 100 (E: Unable to locate package)"),
+    ],
+)
+def test_no_chromium_is_one_clear_failure(monkeypatch, tmp_path, apt_get, root, reason):
+    """Without a Chromium that can be found or installed, the HTML test fails with what to
+    do, not with apt's output."""
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    if apt_get:  # an apt-get whose update works and whose install cannot find the package
+        fake = bin_dir / "apt-get"
+        fake.write_text(
+            '#!/bin/sh\n[ "$1" = update ] && exit 0\n'
+            'echo "Reading package lists..." >&2\necho "E: Unable to locate package" >&2\n'
+            "exit 100\n",
+            encoding="utf-8",
+        )
+        fake.chmod(0o755)
+    monkeypatch.setenv("PATH", str(bin_dir))
+    monkeypatch.delenv("MRSFD_CHROMIUM", raising=False)
+    monkeypatch.setattr(sys.modules[__name__], "_playwright_chromium", lambda: None)
+    monkeypatch.setattr(os, "geteuid", lambda: 0 if root else 1000)
+    with pytest.raises(pytest.fail.Exception) as failure:
+        _ensure_chromium()
+    message = str(failure.value)
+    assert message.startswith("the HTML report test needs Chromium and none was found")
+    assert f"could be installed: {reason}. Install one" in message
+    assert "Reading package lists" not in message and "\n" not in message
+
+
+def test_the_html_report_opens_in_headless_chromium(study, results):
+    """Every image loads, nothing is fetched from the network, no console error, and the
+    headline is there as Chromium renders it: the sentence with the R of results.json, visible
+    on the first screen (rendered text: a wrong encoding or a hidden paragraph would fail);
+    the screenshot is kept beside the report."""
     from playwright.sync_api import sync_playwright
 
     out, _ = study
+    h = results["headline"]
+    headline = (
+        f"Headline (ψ = 240°): R = {h['R_constant_1A_um']:.3f} μm at a constant 1 A, "
+        f"{h['R_switch_off_um']:.3f} μm after the sudden switch-off at 10.67 s, "
+        f"{h['R_optimum_um']:.3f} μm with the optimized drop: "
+        f"{h['reduction_percent']:.1f} % below the switch-off."
+    )
     chromium = _ensure_chromium()
     errors: list[str] = []
     requests: list[str] = []
@@ -311,6 +406,11 @@ def test_the_html_report_opens_in_headless_chromium(study):
             images = page.evaluate(
                 "Array.from(document.images, i => [i.complete, i.naturalWidth, i.naturalHeight])"
             )
+            rendered = page.inner_text("body")  # the text as laid out: hidden parts left out
+            shown = page.get_by_text(headline, exact=True)
+            count, visible = shown.count(), shown.first.is_visible()
+            box = shown.first.bounding_box() if count else None
+            headings = page.locator("h1, h2, h3, h4").all_inner_texts()
             page.screenshot(path=str(out / SCREENSHOT), full_page=True)
         finally:
             browser.close()
@@ -318,6 +418,11 @@ def test_the_html_report_opens_in_headless_chromium(study):
     assert all(complete and width > 0 and height > 0 for complete, width, height in images)
     assert not errors, errors
     assert all(url.startswith(("file://", "data:")) for url in requests), requests
+    assert headline in rendered, rendered[:600]
+    assert count == 1 and visible, (count, visible)
+    assert box is not None and box["width"] > 100 and box["height"] > 10 and box["y"] < 1400
+    for heading in ("Table 1", "Table 2", "Comparison with the article"):
+        assert any(heading in text for text in headings), headings
     assert (out / SCREENSHOT).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
