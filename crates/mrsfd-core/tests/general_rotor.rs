@@ -111,7 +111,8 @@ fn jeffcott_core(current: &CurrentSchedule, start: f64, end: f64) -> Simulation 
 }
 
 /// The article's run-up at 1 A from rest at 0 s to 13 s (ψ = 240°): R of the general
-/// rotor converges to the Jeffcott core's (massless journal) as the journal mass vanishes.
+/// rotor converges to the Jeffcott core's (massless journal) as the journal mass vanishes,
+/// at first order (measured: −0.378, −0.0377, −0.00356 μm at m_j/m = 1e-2, 1e-3, 1e-4).
 #[test]
 fn jeffcott_limit_of_a_vanishing_journal_mass() {
     let current = CurrentSchedule::Constant { current_a: 1.0 };
@@ -144,7 +145,7 @@ fn jeffcott_limit_of_a_vanishing_journal_mass() {
         .unwrap();
         let r = run.max_radial_window.value;
         println!(
-            "{ratio:8.0e}  {:10.4}  {:+15.4}   {:12.2}  {:6}  {:4.0}",
+            "{ratio:8.0e}  {:10.4}  {:+15.3e}   {:12.2}  {:6}  {:4.0}",
             r * 1e6,
             (r - r_ref) * 1e6,
             run.min_film_thickness[0].value * 1e6,
@@ -155,12 +156,16 @@ fn jeffcott_limit_of_a_vanishing_journal_mass() {
         assert_eq!(run.min_film_thickness[0], run.min_film_thickness[1]);
         errors.push((r - r_ref).abs());
     }
+    // First order: each tenth of the journal mass takes a tenth of the error (measured
+    // ratios 10.0 and 10.6).
     assert!(
-        errors.windows(2).all(|w| w[1] < w[0]),
-        "the error does not fall with the journal mass: {errors:?}"
+        errors
+            .windows(2)
+            .all(|w| (8.0..13.0).contains(&(w[0] / w[1]))),
+        "the error does not fall like the journal mass: {errors:?}"
     );
     assert!(
-        errors[2] < 0.5e-6,
+        errors[2] < 0.04e-6,
         "m_j = 1e-4 m: |R − R_core| = {:.4} μm",
         errors[2] * 1e6
     );
@@ -168,7 +173,8 @@ fn jeffcott_limit_of_a_vanishing_journal_mass() {
 
 /// With the film off (film_model "none") at constant speed, the orbit after the transient is
 /// the steady linear unbalance response of `rotor::unbalance_response` (multi-dof.md §13),
-/// within 0.1 %: the unbalance, damping and gyroscopic signs of §16 are those of §13.
+/// (measured: 4.5e-7 at 120 rad/s, 2.9e-6 at 250 rad/s; each held to ten times that): the
+/// unbalance, damping and gyroscopic signs of §16 are those of §13.
 #[test]
 fn linear_limit_is_the_steady_unbalance_response() {
     let mut rotor = jeffcott_general(2.5, FilmModel::NoFilm);
@@ -182,7 +188,7 @@ fn linear_limit_is_the_steady_unbalance_response() {
     rotor.gravity = None;
     let unbalance = rotor.unbalances[0];
     println!("speed (rad/s)  orbit radius (μm)  steady response (μm)  relative error");
-    for speed_rad_s in [120.0, 250.0] {
+    for (speed_rad_s, tolerance) in [(120.0, 5e-6), (250.0, 3e-5)] {
         let run = run_up(
             &rotor,
             &SpeedSchedule::Constant { speed_rad_s },
@@ -216,7 +222,7 @@ fn linear_limit_is_the_steady_unbalance_response() {
             r * 1e6,
             major * 1e6
         );
-        assert!(error.abs() < 1e-3, "{speed_rad_s} rad/s: {error:e}");
+        assert!(error.abs() < tolerance, "{speed_rad_s} rad/s: {error:e}");
     }
 }
 
@@ -592,8 +598,9 @@ fn journal_at_the_ring_is_a_contact() {
 
 /// The article's Jeffcott rotor through the general model with a massless journal (§16.6)
 /// and a settled start (§16.7) gives the core's R (default options: the settled orbit at the
-/// first breakpoint, ψ = 240°) within 0.01 μm at 1 A, 0 A, the sudden switch-off at 10.67 s
-/// and the drop (10.5 s, 0.6 s); and its settled state is the core's shooting solution.
+/// first breakpoint, ψ = 240°) within 2e-4 μm (README: 0.001 μm; measured 4.0e-8, 1.3e-5,
+/// 2.0e-5, 3.3e-7 μm) at 1 A, 0 A, the sudden switch-off at 10.67 s and the drop (10.5 s,
+/// 0.6 s); and its settled state is the core's shooting solution.
 #[test]
 fn jeffcott_rotor_through_the_general_model() {
     let drop = |t: f64, dt: f64| CurrentSchedule::LinearRamp {
@@ -644,12 +651,16 @@ fn jeffcott_rotor_through_the_general_model() {
             general.max_radial_window.value,
         );
         println!(
-            "{name:20} {:12.5}  {:14.5}  {:+15.5}  {core_ms:7.0}  {general_ms:9.0}",
+            "{name:20} {:12.5}  {:14.5}  {:+15.2e}  {core_ms:7.0}  {general_ms:9.0}",
             a * 1e6,
             b * 1e6,
             (b - a) * 1e6
         );
-        assert!((b - a).abs() < 0.01e-6, "{name}: {:.5} μm", (b - a) * 1e6);
+        assert!(
+            (b - a).abs() < 2e-4 * 1e-6,
+            "{name}: {:.2e} μm",
+            (b - a) * 1e6
+        );
         // The settled start: (y, z, y_D, z_D, ẏ, ż) against the core's (y, z, ẏ, ż, y_D, z_D).
         let x = &general.initial_state;
         let c = core.initial_state;
@@ -958,14 +969,17 @@ fn the_jacobian_is_the_derivative_of_the_right_hand_side() {
         overhung.matrices.gyroscopic[(i, j)] += v;
         overhung.matrices.gyroscopic[(j, i)] -= v;
     }
+    // Ten times the measured difference (2.8e-7 and 3.2e-8): dropping the ω b_M H term of
+    // the Jeffcott's Jacobian gives 6.6e-3 in its massive rows, 1.2e-4 in its journal rows.
     let rotors = [
         (
             "Jeffcott, massless journal",
             jeffcott_general(0.0, FilmModel::Biviscous),
+            3e-6,
         ),
-        ("overhung, 6 modes, skew G", overhung),
+        ("overhung, 6 modes, skew G", overhung, 3e-7),
     ];
-    for (name, rotor) in rotors {
+    for (name, rotor, tolerance) in rotors {
         let run = run_up(
             &rotor,
             &article_speed(),
@@ -1009,8 +1023,9 @@ fn the_jacobian_is_the_derivative_of_the_right_hand_side() {
             }
         }
         println!("{name}: largest column-relative difference {worst:.2e} over {ns} columns");
-        // The film Jacobian is itself accurate to ~3e-3 (dynamics.rs, FILM_JACOBIAN_ERROR).
-        assert!(worst < 5e-3, "{name}: {worst:e}");
+        // The film Jacobian is accurate to ~3e-3 at worst (dynamics.rs, FILM_JACOBIAN_ERROR:
+        // at a few mA); at 0.3 A and these states it is far better.
+        assert!(worst < tolerance, "{name}: {worst:e}");
     }
 }
 
