@@ -93,7 +93,15 @@ class _BatchDict(TypedDict):
 
 class MrsfdError(Exception): ...
 class InvalidInputError(MrsfdError, ValueError): ...
-class ContactError(MrsfdError): ...
+
+class ContactError(MrsfdError):
+    """The journal reached the ring: where, and when (None outside a run: a film force)."""
+
+    time_s: float | None
+    position_m: tuple[float, float]
+    radius_m: float
+    clearance_m: float
+
 class SolverError(MrsfdError): ...
 class InternalError(MrsfdError): ...
 

@@ -16,8 +16,10 @@ from __future__ import annotations
 import functools
 import math
 import os
+import re
 import warnings
 from collections import Counter
+from collections.abc import Sequence
 
 import mrsfd
 import numpy as np
@@ -169,18 +171,55 @@ def _outcome(name: str) -> None:
     event(name)  # --hypothesis-show-statistics shows them too
 
 
-def _call(make):
-    """Build inputs and run; a documented error is a fine outcome, any other is a failure."""
+#: A run's ContactError reports the last accepted state when the failed step's trials went
+#: beyond the ring from a journal within 10 % of it (NEAR_RING in crates/mrsfd-core/src/
+#: integrate.rs); a film force asked for by itself, the position given.
+NEAR_RING = 0.9
+
+
+def _call(make, error_names: str | Sequence[str] | None = None):
+    """Build inputs and run; a documented error is a fine outcome, any other is a failure.
+
+    Every message is checked (no NaN but an echoed input, a contact at the ring); with
+    ``error_names`` (the fields that were corrupted: none, if empty) an invalid-input error
+    must name one of them.
+    """
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", mrsfd.MrsfdWarning)
             result = make()
     except BaseException as error:  # noqa: BLE001 - classifying is the point
         assert _is_documented(error), f"{type(error).__name__}: {error}"
+        _check_message(error)
+        if error_names is not None and isinstance(error, mrsfd.InvalidInputError):
+            names = [error_names] if isinstance(error_names, str) else list(error_names)
+            assert names, f"nothing was corrupted, yet: {error}"
+            assert any(_names(str(error), name) for name in names), (
+                f"the error does not name {' or '.join(names)}: {error}"
+            )
         _outcome(type(error).__name__)
         return None
     _outcome("result")
     return result
+
+
+#: "invalid <field>: <value> (allowed: ...)": the part of a message that echoes the input.
+_ECHO = re.compile(r"invalid [^:]+: (.*) (\(allowed: |is a )", re.DOTALL)
+
+
+def _check_message(error: BaseException) -> None:
+    """No message holds a NaN of its own (``t = NaN s``); an echoed input value may be one.
+    A ContactError reports a journal at the ring, and its message the same radius."""
+    message = str(error)
+    echo = _ECHO.search(message)
+    own = message if echo is None else message[: echo.start(1)] + message[echo.end(1) :]
+    # Rust writes a NaN "NaN", Python "nan" ("t = nan s"); a name such as [nan] is an echo.
+    assert not re.search(r"\bNaN\b|= nan\b", own), message
+    if isinstance(error, mrsfd.ContactError):
+        assert error.radius_m == pytest.approx(math.hypot(*error.position_m), rel=1e-12)
+        assert error.radius_m >= NEAR_RING * error.clearance_m, message
+        shown = re.search(r"\|r_D\| = (\S+) m", message)
+        assert shown and float(shown.group(1)) == pytest.approx(error.radius_m, rel=1e-6), message
 
 
 def at_least(**shares: float):
@@ -221,9 +260,17 @@ def at_least(**shares: float):
 # The properties.
 
 
-@at_least(result=0.12)
+@at_least(result=0.15)
 @fuzz
-@given(model=models(), current=currents, speed=speeds, psi=near(240.0), span=st.floats(1e-3, 0.1))
+@given(
+    # Half the runs on the article's model: a scaled model is invalid half the time, and its
+    # share of results swung from 9 % to 40 % between runs of 100 examples.
+    model=weighted((1, st.builds(lambda: mrsfd.Model.article().to_dict())), (1, models())),
+    current=currents,
+    speed=speeds,
+    psi=near(240.0),
+    span=st.floats(1e-3, 0.1),
+)
 def test_simulate_gives_finite_numbers_or_a_documented_error(model, current, speed, psi, span):
     def run():
         return mrsfd.simulate(
@@ -251,38 +298,69 @@ def test_simulate_gives_finite_numbers_or_a_documented_error(model, current, spe
         assert result.min_film_thickness_m > 0.0 or "none" in str(model["damper"])
 
 
-options_fields = st.fixed_dictionaries(
-    {},
-    optional={
-        "unbalance_phase_deg": mostly(st.floats(-1e6, 1e6)),
-        "t_end_s": mostly(st.floats(10.2, 10.4)),
-        "initial": st.sampled_from(["periodic", "rest", "bogus", 1]),
-        "start_time_s": mostly(st.one_of(st.none(), st.floats(9.0, 10.3))),
-        "window_s": mostly(st.one_of(st.none(), st.just((10.2, 10.3)), st.tuples(wild, wild))),
-        "rtol": mostly(st.one_of(st.none(), st.floats(1e-10, 1e-4))),
-        "atol": mostly(st.one_of(st.none(), st.floats(1e-13, 1e-8))),
-        "method": st.sampled_from([None, "bdf", "esdirk34", "tr_bdf2", "tsit45", "rk4", 0]),
-        "arc_points": mostly(st.one_of(st.none(), st.integers(-3, 120))),
-        "edge_points": mostly(st.one_of(st.none(), st.integers(-3, 40))),
-        "record": mostly(st.booleans()),
-    },
-)
+# One run's options: every field plausible and consistent with the others, then (two times in
+# three) one field corrupted, which any error must then name.
+_plausible_options = {
+    "unbalance_phase_deg": st.floats(-1e6, 1e6),
+    "t_end_s": st.floats(10.25, 10.3),
+    "initial": st.sampled_from(["periodic", "periodic", "rest"]),
+    "start_time_s": st.one_of(st.none(), st.floats(10.1, 10.2)),
+    "window_s": st.one_of(st.none(), st.just((10.2, 10.25))),
+    "rtol": st.one_of(st.none(), st.floats(1e-10, 1e-4)),
+    "atol": st.one_of(st.none(), st.floats(1e-13, 1e-8)),
+    "method": st.sampled_from([None, "bdf", "esdirk34", "tr_bdf2", "tsit45"]),
+    "arc_points": st.one_of(st.none(), st.integers(4, 120)),
+    "edge_points": st.one_of(st.none(), st.integers(1, 40)),
+    "record": st.booleans(),
+}
+_hostile_options = {
+    "t_end_s": st.one_of(wild, st.floats(9.0, 10.25)),
+    "initial": st.one_of(wild, st.sampled_from(["bogus", 1, "Periodic"])),
+    "start_time_s": st.one_of(wild, st.floats(10.2, 10.5)),
+    "window_s": st.one_of(wild, st.tuples(wild, wild), st.tuples(st.floats(10.2, 10.5), wild)),
+    "method": st.one_of(wild, st.sampled_from(["rk4", 0, "BDF "])),
+    "arc_points": st.one_of(wild, st.integers(-3, 3), st.integers(401, 10**6)),
+    "edge_points": st.one_of(wild, st.integers(-3, 0), st.integers(65, 10**6)),
+}
+#: Words by which a message names a field besides its own name: a start after the end is
+#: reported as a t_end_s not "greater than the start time".
+_ALIASES = {"start_time_s": ("start time",)}
+
+
+@st.composite
+def options_fields(draw) -> tuple[dict, str | None]:
+    fields = draw(st.fixed_dictionaries({}, optional=_plausible_options))
+    if fields.get("initial") == "rest":  # a rest start runs from 0 s: end it early
+        fields["t_end_s"] = 0.05
+        fields.pop("window_s", None)
+        fields.pop("start_time_s", None)
+    corrupted = None
+    if draw(st.integers(0, 2)) > 0:
+        corrupted = draw(st.sampled_from(sorted(_plausible_options)))
+        fields[corrupted] = draw(_hostile_options.get(corrupted, wild))
+    return fields, corrupted
+
+
+def _names(message: str, field: str) -> bool:
+    """Whether an error message names ``field`` (as itself, options.x, simulation.x or x[i])."""
+    return re.search(rf"(?<!\w){re.escape(field)}(?!\w)", message) is not None or any(
+        alias in message for alias in _ALIASES.get(field, ())
+    )
 
 
 @at_least(result=0.10)
 @fuzz
-@given(fields=options_fields)
-def test_options_are_checked_by_name(fields):
-    def run():
-        # A rest start runs from 0 s: keep it short by a constant speed and an early end.
-        speed = mrsfd.ConstantSpeed(150.0) if fields.get("initial") == "rest" else None
-        if fields.get("initial") == "rest":
-            fields["t_end_s"] = 0.05
-            fields.pop("window_s", None)
-            fields.pop("start_time_s", None)
-        return mrsfd.simulate(speed=speed, max_steps=20_000, **fields)
+@given(case=options_fields())
+def test_options_are_checked_by_name(case):
+    """A plausible set of options runs; with one field corrupted, an invalid-input error names
+    that field (the others are plausible and consistent, so it is the one to blame)."""
+    fields, corrupted = case
 
-    result = _call(run)
+    def run():
+        speed = mrsfd.ConstantSpeed(150.0) if fields.get("initial") == "rest" else None
+        return mrsfd.simulate(speed=speed, max_steps=5_000, **fields)
+
+    result = _call(run, error_names=[corrupted] if corrupted else [])
     if result is not None:
         assert math.isfinite(result.max_radial_displacement_m)
 
@@ -422,26 +500,83 @@ def test_every_point_of_a_batch_gets_its_own_status(points):
                 assert row["message"]
 
 
-@at_least(result=0.25, ContactError=0.03)
+_CLEARANCE_M = mrsfd.Model.article().damper.clearance_m
+_at_the_ring = st.tuples(st.floats(0.95, 1.2), st.floats(0.0, 2 * math.pi)).map(
+    lambda p: (p[0] * _CLEARANCE_M * math.cos(p[1]), p[0] * _CLEARANCE_M * math.sin(p[1]))
+)
+
+
+def _is_pair(value, bound: float) -> bool:
+    return (
+        isinstance(value, tuple)
+        and len(value) == 2
+        and all(isinstance(v, float) and abs(v) <= bound for v in value)
+    )
+
+
+@at_least(result=0.25, ContactError=0.04)
 @fuzz
 @given(
     current=mostly(st.floats(0.0, 2.0)),
-    position=mostly(st.tuples(st.floats(-1.2e-3, 1.2e-3), st.floats(-1.2e-3, 1.2e-3))),
+    position=mostly(
+        weighted(
+            (2, st.tuples(st.floats(-1.2e-3, 1.2e-3), st.floats(-1.2e-3, 1.2e-3))),
+            (1, _at_the_ring),
+        )
+    ),
     velocity=mostly(st.tuples(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0))),
 )
 def test_the_film_force_is_finite_or_a_documented_error(current, position, velocity):
+    """A force, a contact exactly when the journal is at or beyond the ring (no time in the
+    message: there is no run), or an error naming the argument that was wild."""
+    plausible = {
+        "current_a": isinstance(current, float) and 0.0 <= current <= 2.0,
+        "position_m": _is_pair(position, 1.2e-3),
+        "velocity_m_s": _is_pair(velocity, 1.0),
+    }
     force = _call(
-        lambda: mrsfd.film_force(current_a=current, position_m=position, velocity_m_s=velocity)
+        lambda: mrsfd.film_force(current_a=current, position_m=position, velocity_m_s=velocity),
+        error_names=[name for name, ok in plausible.items() if not ok],
     )
+    if all(plausible.values()):
+        outside = math.hypot(*position) >= _CLEARANCE_M
+        assert (force is None) == outside  # the plausible inputs: a force or a contact only
     if force is not None:
         assert all(math.isfinite(f) for f in force.force_n)
         assert np.isfinite(force.jacobian_n_s_per_m).all()
 
 
+def test_a_film_force_at_the_ring_is_a_contact_error_without_a_time():
+    """Outside a run there is no time: the message said "at t = NaN s"."""
+    c = _CLEARANCE_M
+    with pytest.raises(mrsfd.ContactError) as info:
+        mrsfd.film_force(current_a=1.0, position_m=(0.6 * c, 0.8 * c), velocity_m_s=(0.0, 0.1))
+    error = info.value
+    message = str(error)
+    assert message.startswith("journal touches the damper ring: journal at (y_D, z_D) = ("), message
+    assert "NaN" not in message and "t = " not in message, message
+    assert error.time_s is None
+    assert error.position_m == (0.6 * c, 0.8 * c)
+    assert error.radius_m == pytest.approx(c, rel=1e-15) and error.clearance_m == c
+
+
+def test_a_contact_in_a_run_gives_its_time_and_where_the_journal_was():
+    """In a run the same error carries the time (a small clearance and a large unbalance)."""
+    data = mrsfd.Model.article().to_dict()
+    data["rotor"]["unbalance_eccentricity_m"] = 2e-3
+    data["damper"]["film_model"] = "none"
+    with pytest.raises(mrsfd.ContactError) as info:
+        mrsfd.simulate(mrsfd.Model.from_dict(data), t_end_s=10.3, window_s=(10.2, 10.3))
+    error = info.value
+    assert error.time_s is not None and 10.0 <= error.time_s <= 10.3
+    assert f"at t = {error.time_s:.6f} s" in str(error)
+    assert error.radius_m >= NEAR_RING * error.clearance_m
+
+
 @at_least(result=0.20)
 @fuzz
 @given(
-    model=models(),
+    model=weighted((1, st.builds(lambda: mrsfd.Model.article().to_dict())), (1, models())),
     current=st.floats(0.0, 2.0),
     radius=st.floats(0.0, 0.999),
     angle=st.floats(0.0, 2 * math.pi),
@@ -473,6 +608,12 @@ def test_the_film_force_of_any_valid_model_dissipates(
 
 _TOML_LINES = mrsfd.config.article_toml().splitlines()
 _KEYED = [i for i, line in enumerate(_TOML_LINES) if "=" in line and not line.startswith("#")]
+_SECTION_OF = {}
+_section = ""
+for _i, _line in enumerate(_TOML_LINES):
+    if _line.startswith("["):
+        _section = _line.strip("[] ")
+    _SECTION_OF[_i] = _section
 toml_values = st.one_of(
     st.floats(allow_nan=False, allow_infinity=False).map(repr),
     st.sampled_from(
@@ -480,6 +621,14 @@ toml_values = st.one_of(
     ),
     st.text(max_size=6),
 )
+
+
+def _header_names(value: str) -> list[str]:
+    """The section a header ``[value]`` opens, as TOML reads it (``"x"`` and ``x.y`` open x)."""
+    try:
+        return list(mrsfd.config.tomllib.loads(f"[{value}]"))
+    except mrsfd.config.tomllib.TOMLDecodeError:
+        return []
 
 
 @at_least(result=0.10)
@@ -490,18 +639,26 @@ toml_values = st.one_of(
     action=st.sampled_from(["replace", "drop", "add", "section"]),
 )
 def test_a_mutated_configuration_is_loaded_or_named(line, value, action):
+    """Loaded, or refused by a message that names what was changed: the section.key of a
+    replaced or dropped line, the added key or section, or the line TOML cannot parse."""
     lines = list(_TOML_LINES)
     key = lines[line].split("=")[0].strip()
+    section = _SECTION_OF[line]
+    named = [f"line {line + 1}"]  # a syntax error, where the change is
     if action == "replace":
         lines[line] = f"{key} = {value}"
+        named.append(f"{section}.{key}")
     elif action == "drop":
         del lines[line]
+        named.append(f"{section}.{key}")
     elif action == "add":
         lines.insert(line, f"bogus_{len(value)} = {value or 1}")
+        named.append(f"bogus_{len(value)}")
     else:
         lines.insert(line, f"[{value}]")
+        named += [f"[{value}]", *(f"[{name}]" for name in _header_names(value))]
     text = "\n".join(lines) + "\n"
-    config = _call(lambda: mrsfd.loads_config(text))
+    config = _call(lambda: mrsfd.loads_config(text), error_names=named)
     if config is not None:
         assert isinstance(config, mrsfd.Config)
 

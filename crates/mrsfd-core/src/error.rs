@@ -14,12 +14,13 @@ pub enum MrsfdError {
 
     /// The journal reached the damper ring (h ≤ 0 somewhere on the circumference).
     #[error(
-        "journal touches the damper ring at t = {time_s:.6} s: journal at \
+        "journal touches the damper ring{}: journal at \
          (y_D, z_D) = ({y_d_m:.6e}, {z_d_m:.6e}) m, |r_D| = {radius_m:.6e} m, film thickness \
          {:.3e} m of the clearance {clearance_m:.6e} m",
-        (clearance_m - radius_m).max(0.0)
+        at_time(*time_s), (clearance_m - radius_m).max(0.0)
     )]
     Contact {
+        /// When, in a run; NaN outside one (a film force asked for by itself).
         time_s: f64,
         y_d_m: f64,
         z_d_m: f64,
@@ -29,10 +30,15 @@ pub enum MrsfdError {
 
     /// The journal-velocity equation (docs/theory/rotor.md §3, last two equations; §5) had no
     /// converged solution.
-    #[error("journal velocity did not converge at t = {time_s:.6} s after {iterations} Newton iterations (residual {residual:.3e} N)")]
+    #[error(
+        "journal velocity did not converge{} after {iterations} Newton iterations ({})",
+        at_time(*time_s), residual_text(*residual)
+    )]
     JournalVelocity {
+        /// When, in a run; NaN outside one.
         time_s: f64,
         iterations: usize,
+        /// NaN when the journal Jacobian was singular (no Newton step could be taken).
         residual: f64,
     },
 
@@ -94,6 +100,26 @@ impl MrsfdError {
             value: value.to_string(),
             allowed: allowed.to_string(),
         }
+    }
+}
+
+/// " at t = … s" for a time in a run; nothing for an error raised outside one (NaN), so that a
+/// message never says "t = NaN".
+fn at_time(time_s: f64) -> String {
+    if time_s.is_finite() {
+        format!(" at t = {time_s:.6} s")
+    } else {
+        String::new()
+    }
+}
+
+fn residual_text(residual: f64) -> String {
+    if residual.is_finite() {
+        format!("residual {residual:.3e} N")
+    } else if residual.is_nan() {
+        "singular journal Jacobian".to_string()
+    } else {
+        "residual not finite".to_string()
     }
 }
 
@@ -159,5 +185,57 @@ pub fn finite(field: &str, value: f64) -> Result<()> {
         Ok(())
     } else {
         Err(MrsfdError::invalid(field, value, "a finite number"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_error_outside_a_run_names_no_time() {
+        let contact = MrsfdError::Contact {
+            time_s: f64::NAN,
+            y_d_m: 2e-4,
+            z_d_m: 0.0,
+            radius_m: 2e-4,
+            clearance_m: 1.5e-4,
+        };
+        let text = contact.to_string();
+        assert!(
+            text.starts_with("journal touches the damper ring: journal at"),
+            "{text}"
+        );
+        assert!(!text.contains("NaN") && !text.contains("t = "), "{text}");
+        let velocity = MrsfdError::JournalVelocity {
+            time_s: f64::NAN,
+            iterations: 0,
+            residual: f64::NAN,
+        };
+        let text = velocity.to_string();
+        assert!(!text.contains("NaN") && !text.contains("t = "), "{text}");
+        assert!(text.contains("singular journal Jacobian"), "{text}");
+    }
+
+    #[test]
+    fn an_error_in_a_run_names_its_time() {
+        let contact = MrsfdError::Contact {
+            time_s: 10.25,
+            y_d_m: 2e-4,
+            z_d_m: 0.0,
+            radius_m: 2e-4,
+            clearance_m: 1.5e-4,
+        };
+        assert!(contact
+            .to_string()
+            .starts_with("journal touches the damper ring at t = 10.250000 s: journal at"));
+        let velocity = MrsfdError::JournalVelocity {
+            time_s: 10.25,
+            iterations: 60,
+            residual: 3.0,
+        };
+        assert!(velocity.to_string().contains(
+            "did not converge at t = 10.250000 s after 60 Newton iterations (residual 3.000e0 N)"
+        ));
     }
 }

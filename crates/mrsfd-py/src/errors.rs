@@ -85,13 +85,44 @@ pub fn to_py(e: MrsfdError) -> PyErr {
     let msg = e.to_string();
     match e {
         MrsfdError::InvalidInput { .. } => raise(INVALID, msg),
-        MrsfdError::Contact { .. } => raise(CONTACT, msg),
+        MrsfdError::Contact {
+            time_s,
+            y_d_m,
+            z_d_m,
+            radius_m,
+            clearance_m,
+        } => contact_error(msg, time_s, [y_d_m, z_d_m], radius_m, clearance_m),
         MrsfdError::Cancelled { .. } => raise(INTERRUPTED, msg),
         MrsfdError::JournalVelocity { .. }
         | MrsfdError::Diverged { .. }
         | MrsfdError::Solver { .. }
         | MrsfdError::PeriodicOrbit { .. } => raise(SOLVER, msg),
     }
+}
+
+/// A `ContactError` carrying where it happened: `time_s` (None outside a run, as for a film
+/// force asked for by itself), `position_m` (y_D, z_D), `radius_m` |r_D| and `clearance_m`.
+fn contact_error(
+    msg: String,
+    time_s: f64,
+    position_m: [f64; 2],
+    radius_m: f64,
+    clearance_m: f64,
+) -> PyErr {
+    Python::attach(|py| {
+        let err = PyErr::from_type(exceptions(py)[CONTACT].bind(py).clone(), msg);
+        let value = err.value(py);
+        let time = time_s.is_finite().then_some(time_s);
+        let set = value
+            .setattr("time_s", time)
+            .and_then(|_| value.setattr("position_m", (position_m[0], position_m[1])))
+            .and_then(|_| value.setattr("radius_m", radius_m))
+            .and_then(|_| value.setattr("clearance_m", clearance_m));
+        match set {
+            Ok(()) => err,
+            Err(e) => e,
+        }
+    })
 }
 
 pub fn invalid(field: &str, allowed: &str) -> PyErr {

@@ -76,8 +76,16 @@ fn film_force<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     boundary(|| {
         let m = model_from(model)?;
-        // The position and velocity are checked by the film force itself.
         mrsfd_core::schedule::current_in_range("current_a", current_a).map_err(to_py)?;
+        // The film force checks the state too, but names it "journal state": name the argument.
+        for (field, value) in [
+            ("position_m[0]", position_m.0),
+            ("position_m[1]", position_m.1),
+            ("velocity_m_s[0]", velocity_m_s.0),
+            ("velocity_m_s[1]", velocity_m_s.1),
+        ] {
+            mrsfd_core::error::finite(field, value).map_err(to_py)?;
+        }
         let base = FilmQuadrature::default();
         let quadrature = FilmQuadrature {
             arc_points: arc_points.unwrap_or(base.arc_points),
