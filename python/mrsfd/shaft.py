@@ -31,7 +31,14 @@ from typing import Any
 import numpy as np
 
 from mrsfd import _core
-from mrsfd.errors import ConfigError, InvalidInputError, _as_float, _as_int, _invalid, _of_type
+from mrsfd.errors import (
+    ConfigError,
+    InvalidInputError,
+    _as_float,
+    _as_int,
+    _invalid,
+    _of_type,
+)
 
 try:  # Python ≥ 3.11
     import tomllib
@@ -469,12 +476,7 @@ def _ross_matrices(rotor: Any, speed_rad_s: float) -> tuple[np.ndarray, ...]:
     lateral = (0, 1, 3, 4) if per_node == 6 else (0, 1, 2, 3)
     keep = [per_node * n + d for n in range(nodes) for d in lateral]
     rest = [i for i in range(per_node * nodes) if i not in set(keep)]
-    full = {
-        "m": np.asarray(rotor.M(speed_rad_s), dtype=float),
-        "k": np.asarray(rotor.K(speed_rad_s), dtype=float),
-        "c": np.asarray(rotor.C(speed_rad_s), dtype=float),
-        "g": np.asarray(rotor.G(), dtype=float),
-    }
+    full = _ross_assembled(rotor, speed_rad_s)
     for name, a in full.items():
         coupling = np.abs(a[np.ix_(keep, rest)]).max(initial=0.0)
         if coupling > 1e-9 * np.abs(a).max(initial=0.0):
@@ -484,6 +486,44 @@ def _ross_matrices(rotor: Any, speed_rad_s: float) -> tuple[np.ndarray, ...]:
                 "a rotor whose lateral motion is uncoupled from its axial and torsional motion",
             )
     return tuple(a[np.ix_(keep, keep)] for a in full.values())
+
+
+def _ross_assembled(rotor: Any, speed_rad_s: float) -> dict[str, np.ndarray]:
+    """ROSS's M, K, C, G summed element by element in the order of ``rotor.elements``.
+
+    ROSS sums its base matrices over ``set(rotor.elements)``, whose order follows the hash of
+    the tags, a string hash that changes from one process to the next: a disc's node came out
+    0.18271712823858263 in one process and …60 in the next, enough to turn the basis of the
+    doubled fixed-interface modes and a settled orbit's Newton (issue 18). Summed here in one
+    order, the same rotor gives the same bits in every process; a rotor whose elements do not
+    have ROSS 2's ``dof_global_index`` is taken as ROSS assembles it.
+    """
+    own = {
+        "m": lambda: rotor.M(speed_rad_s),
+        "k": lambda: rotor.K(speed_rad_s),
+        "c": lambda: rotor.C(speed_rad_s),
+        "g": rotor.G,
+    }
+    bearings = list(rotor.bearing_elements)
+    if not all(isinstance(getattr(e, "dof_global_index", None), Mapping) for e in rotor.elements):
+        return {name: np.asarray(f(), dtype=float) for name, f in own.items()}
+    n = int(rotor.ndof)
+    out = {name: np.zeros((n, n)) for name in "mkcg"}
+    for elm in rotor.elements:
+        if any(elm is b for b in bearings):
+            continue
+        at = np.ix_(*[list(elm.dof_global_index.values())] * 2)
+        for name, matrix in (("m", elm.M), ("k", elm.K), ("c", elm.C), ("g", elm.G)):
+            out[name][at] += matrix()
+    for elm in bearings:
+        at = np.ix_(*[list(elm.dof_global_index.values())] * 2)
+        for name, matrix in (("m", elm.M), ("k", elm.K), ("c", elm.C)):
+            out[name][at] += matrix(speed_rad_s)
+    for name, f in own.items():
+        theirs = np.asarray(f(), dtype=float)
+        if not np.allclose(out[name], theirs, rtol=0.0, atol=1e-12 * np.abs(theirs).max()):
+            return {name: np.asarray(f(), dtype=float) for name, f in own.items()}
+    return out
 
 
 def fields_equal(a: Any, b: object, kind: type) -> Any:

@@ -364,3 +364,55 @@ def test_ross_rotor_with_its_bearings_replaced_is_the_native_rotor():
     ]
     print(f"R: ROSS {r[0].R_um:.6f} μm, mrsfd {r[1].R_um:.6f} μm")
     assert r[0].R_um == pytest.approx(r[1].R_um, rel=1e-7)
+
+
+_REPEATABLE = """
+import hashlib, warnings
+warnings.filterwarnings("ignore")
+import numpy as np, ross as rs, mrsfd, mrsfd.shaft as sh
+from mrsfd.general import RotorRunOptions, simulate_rotor
+from mrsfd.schedules import ConstantCurrent, CosineRamp
+
+model = mrsfd.Model.from_ross(
+    rs.rotor_example(),
+    dampers={0: mrsfd.Damper(), 6: mrsfd.Damper()},
+    unbalances=[sh.Unbalance(2, 1e-3), sh.Unbalance(4, 1e-3, 90.0)],
+)
+def digest(a):
+    return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()
+modes = model.campbell([0.0, 150.0], count=8)
+run = simulate_rotor(
+    model,
+    speed=CosineRamp(100.0, 140.0, 0.0, 0.05),
+    current=ConstantCurrent(0.0),
+    options=RotorRunOptions(t_end_s=0.06, record=False),
+)
+print("T", digest(model.transform), "modes", digest(modes.frequency_rad_s))
+print("R", float(run.R_um).hex())
+"""
+
+
+def test_a_ross_rotor_gives_the_same_bits_in_every_process():
+    """Issue 18: ROSS sums its matrices over a set ordered by the tags' string hash, which
+    changes with the process (PYTHONHASHSEED 0 and 1 give M a last bit apart on rotor_example),
+    and the basis of the doubled fixed-interface modes turned with it. Two fresh processes
+    with those seeds: the same transform, modes and R (settled start and run-up), bit for bit."""
+    import os
+    import subprocess
+    import sys
+
+    _ross()
+    runs = [
+        subprocess.Popen(
+            [sys.executable, "-c", _REPEATABLE],
+            env={**os.environ, "PYTHONHASHSEED": seed},
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+        )
+        for seed in ("0", "1")
+    ]
+    outputs = [run.communicate(timeout=300)[0] for run in runs]
+    lines = [[line for line in out.splitlines() if line[:2] in ("T ", "R ")] for out in outputs]
+    assert len(lines[0]) == 2, outputs[0]
+    assert lines[0] == lines[1]

@@ -127,3 +127,37 @@ fn bad_reductions_are_named() {
         }
     }
 }
+
+/// The basis of a doubled fixed-interface mode is a function of the structure, not of the
+/// round-off in it (issue 18): ROSS's matrices came out a last bit apart from one process to
+/// the next (a disc's tilt inertia summed in another order), and the eigensolver's basis of
+/// each y/z pair of the isotropic shaft turned with it, so T did too.
+#[test]
+fn repeated_modes_have_a_basis_that_round_off_does_not_turn() {
+    let full = two_disc_rotor();
+    let m = full.matrices();
+    let mut nudged = m.clone();
+    for node in [7usize, 20] {
+        for dof in [2usize, 3] {
+            let i = DOF_PER_NODE * node + dof;
+            nudged.mass[(i, i)] *= 1.0 + 2.0 * f64::EPSILON;
+        }
+    }
+    let (a, b) = (
+        craig_bampton(m, &kept(), 10).unwrap(),
+        craig_bampton(&nudged, &kept(), 10).unwrap(),
+    );
+    let f = &a.interior_frequencies_rad_s;
+    assert!(
+        (f[1] - f[0]).abs() <= 1e-12 * f[0],
+        "the first interior mode is doubled: {f:?}"
+    );
+    let moved = (&a.transform - &b.transform).amax();
+    println!("|ΔT| for a last-bit change of four inertias: {moved:e}");
+    assert!(moved <= 1e-9 * a.transform.amax(), "|ΔT| = {moved:e}");
+    // Still mass-normalised and fixed-interface: Φᵀ M_ii Φ = I on the modal block.
+    let nb = kept().len();
+    let modal = a.matrices.mass.view((nb, nb), (10, 10)).into_owned();
+    let eye = nalgebra::DMatrix::<f64>::identity(10, 10);
+    assert!((modal - eye).amax() <= 1e-10);
+}

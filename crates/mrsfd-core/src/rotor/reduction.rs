@@ -86,8 +86,15 @@ pub fn craig_bampton(full: &Matrices, kept: &[usize], modes: usize) -> Result<Re
             gyroscopic: DMatrix::zeros(ni, ni),
         };
         let found = undamped_modes(&interior_matrices)?;
+        let mut shapes = found.shapes;
+        canonical_repeated_modes(
+            &mut shapes,
+            &found.frequencies_rad_s,
+            modes,
+            &interior_matrices.mass,
+        );
         (
-            found.shapes.columns(0, modes).into_owned(),
+            shapes.columns(0, modes).into_owned(),
             found.frequencies_rad_s[..modes].to_vec(),
         )
     };
@@ -120,4 +127,80 @@ pub fn craig_bampton(full: &Matrices, kept: &[usize], modes: usize) -> Result<Re
         matrices: reduced,
         interior_frequencies_rad_s: frequencies,
     })
+}
+
+/// Relative spread of frequencies taken as one repeated mode (an isotropic shaft's y and z
+/// twins split at round-off, 1e-15 to 1e-12).
+const REPEATED: f64 = 1e-8;
+
+/// The basis of each repeated mode among the first `modes` (and the rest of its cluster),
+/// made a function of the eigenspace alone: the eigensolver returns any M-orthonormal basis
+/// of a doubled mode, and which one turned with round-off of the input (issue 18: Σ|T| of
+/// ROSS's example 163.72 in one process, 159.33 in the next). Rows are pivoted on the
+/// projector Φ Φᵀ (the same for every M-orthonormal basis Φ of the space), the space is
+/// written as Φ A⁻¹, unit on those rows, and M-orthonormalised in pivot order.
+fn canonical_repeated_modes(
+    shapes: &mut DMatrix<f64>,
+    frequencies: &[f64],
+    modes: usize,
+    mass: &DMatrix<f64>,
+) {
+    let mut i = 0;
+    while i < modes {
+        let mut j = i + 1;
+        while j < frequencies.len()
+            && frequencies[j] - frequencies[i] <= REPEATED * frequencies[j].max(f64::MIN_POSITIVE)
+        {
+            j += 1;
+        }
+        if j - i > 1 {
+            let basis = shapes.columns(i, j - i).into_owned();
+            if let Some(fixed) = canonical_basis(&basis, mass) {
+                shapes.columns_mut(i, j - i).copy_from(&fixed);
+            }
+        }
+        i = j;
+    }
+}
+
+/// See `canonical_repeated_modes`; None if the pivot block is singular (not expected of a
+/// basis).
+fn canonical_basis(phi: &DMatrix<f64>, mass: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let (n, p) = phi.shape();
+    // Pivoted Cholesky of Φ Φᵀ through Φ's rows: the residual of row r after the pivots
+    // chosen is |(I − projection) Φ[r,:]|², basis-independent. Near-ties (an isotropic
+    // shaft's y and z rows) go to the lowest index, so round-off cannot swap them.
+    let mut residual = phi.clone();
+    let mut pivots = Vec::with_capacity(p);
+    for _ in 0..p {
+        let norms: Vec<f64> = (0..n).map(|r| residual.row(r).norm_squared()).collect();
+        let top = norms.iter().copied().fold(0.0, f64::max);
+        if top <= 0.0 {
+            return None;
+        }
+        let r = (0..n).find(|&r| norms[r] >= (1.0 - 1e-6) * top)?;
+        pivots.push(r);
+        let u = residual.row(r).transpose() / norms[r].sqrt();
+        residual -= &residual * &u * u.transpose();
+    }
+    let a = DMatrix::from_fn(p, p, |r, c| phi[(pivots[r], c)]);
+    let mut b = phi * a.try_inverse()?;
+    // Modified Gram–Schmidt in the M inner product, twice for round-off.
+    for c in 0..p {
+        for _ in 0..2 {
+            for d in 0..c {
+                let prev = b.column(d).into_owned();
+                let along = (b.column(c).transpose() * mass * &prev)[(0, 0)];
+                let col = b.column(c) - prev * along;
+                b.set_column(c, &col);
+            }
+        }
+        let norm = (b.column(c).transpose() * mass * b.column(c))[(0, 0)].sqrt();
+        if norm.is_nan() || norm <= 0.0 {
+            return None;
+        }
+        let col = b.column(c) / norm;
+        b.set_column(c, &col);
+    }
+    Some(b)
 }
