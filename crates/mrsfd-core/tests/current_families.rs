@@ -222,24 +222,58 @@ fn the_coil_lag_of_a_speed_law_matches_a_direct_integration() {
     }
 }
 
+/// A coil of time constant τ follows the drop's ramp at a delay τ (docs/theory/schedules.md
+/// §7: I = u(t − τ) + aτ e^{−(t−T)/τ}), so its R is that of the drop started τ later, not a
+/// bound between the drops at T and T + τ: up to R's time (10.84 s, inside the ramp) the lagged
+/// current lies between the two drops', but R(lagged) − R(T + τ) is +4e-6, +9.4e-5, −8.0e-5 μm
+/// at τ = 5, 10, 20 ms. An ideal coil (τ = 0) leaves R exactly as it is, and a vanishing τ
+/// moves it by R'(T) τ only (no offset from the lag's closed form).
 #[test]
 fn the_coil_lag_moves_r_and_an_ideal_coil_does_not() {
-    let drop = CurrentSchedule::LinearRamp {
+    let drop = |start_s: f64| CurrentSchedule::LinearRamp {
         from_a: 1.0,
         to_a: 0.0,
-        start_s: 10.5,
+        start_s,
         duration_s: 0.6,
     };
+    let with_lag = |tau: f64| {
+        let mut model = Model::article();
+        model.fluid.coil_time_constant_s = tau;
+        model
+    };
     let speed = SpeedSchedule::article_run_up();
-    let ideal = r_of(&Model::article(), &speed, &drop);
-    let mut lagging = Model::article();
-    lagging.fluid.coil_time_constant_s = 0.02;
-    let lagged = r_of(&lagging, &speed, &drop);
+    let ideal = r_of(&Model::article(), &speed, &drop(10.5));
     // The article's value for this drop (tests/regression: 395.5 μm at the default tolerance).
     assert!((ideal * 1e6 - 395.5).abs() < 0.5, "{ideal}");
+    // τ = 0 is the ideal coil: bitwise the run of the model that leaves the field at its
+    // default.
+    let zero = r_of(&with_lag(0.0), &speed, &drop(10.5));
+    assert_eq!(zero.to_bits(), ideal.to_bits(), "{zero} vs {ideal}");
+    // τ = 1 ns through the lag's closed form: R'(T) τ ≈ 1e-7 μm (measured 1.2e-7 μm).
+    let tiny = r_of(&with_lag(1e-9), &speed, &drop(10.5));
     assert!(
-        (lagged - ideal).abs() > 1e-8,
-        "a 20 ms lag should change R: {lagged} vs {ideal}"
+        (tiny - ideal).abs() < 1e-6 * 1e-6,
+        "τ = 1 ns moved R by {:.2e} μm",
+        (tiny - ideal) * 1e6
+    );
+    // 20 ms: the drop 20 ms later (measured: 397.934045 against 397.934125 μm, while the
+    // 20 ms moved R by 2.12 μm).
+    let tau = 0.02;
+    let lagged = r_of(&with_lag(tau), &speed, &drop(10.5));
+    let later = r_of(&Model::article(), &speed, &drop(10.5 + tau));
+    println!(
+        "R: ideal {:.6} μm, τ = {tau} s {:.6} μm, drop {tau} s later {:.6} μm",
+        ideal * 1e6,
+        lagged * 1e6,
+        later * 1e6
+    );
+    assert!(
+        lagged - ideal > 2e-6,
+        "a 20 ms lag should raise R as a later drop does: {lagged} vs {ideal}"
+    );
+    assert!(
+        (lagged - later).abs() < 1e-3 * 1e-6,
+        "τ = {tau} s: R = {lagged}, the drop {tau} s later {later}"
     );
 }
 
