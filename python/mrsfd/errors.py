@@ -161,7 +161,7 @@ def _as_floats(field: str, values: object) -> tuple[float, ...]:
         if array.ndim == 1 and array.size == 0:
             return ()
         raise _invalid(field, values, "a one-dimensional array of numbers")
-    return tuple(float(v) for v in array)
+    return tuple(array.astype(float).tolist())  # float(v) each: 1 s a million
 
 
 def _is_real(value: object) -> bool:

@@ -193,7 +193,11 @@ fn check_inputs(
         ));
     }
     for (i, w) in speeds_rad_s.iter().enumerate() {
-        speed_in_range(&format!("speeds_rad_s[{i}]"), *w)?;
+        // The entry's name is formatted only for the error: once per speed it was 0.3 s
+        // for ten million speeds, three times over (the response, then each branch).
+        if speed_in_range("speeds_rad_s", *w).is_err() {
+            speed_in_range(&format!("speeds_rad_s[{i}]"), *w)?;
+        }
         if i > 0 && *w <= speeds_rad_s[i - 1] {
             return Err(MrsfdError::invalid(
                 &format!("speeds_rad_s[{i}]"),

@@ -5,12 +5,14 @@
 
 use crate::convert::{given, Section};
 use crate::errors::{boundary, invalid, to_py};
+use crate::interrupt::{interrupted, interruptible};
 use crate::table::from_table;
 use mrsfd_core::rotor::response::check_unbalances;
 use mrsfd_core::rotor::{
-    campbell, critical_speeds, damped_modes, unbalance_response, undamped_modes, Matrices, Mode,
-    RotorLayout, ShaftModel, Unbalance, Whirl, DOF_PER_NODE,
+    campbell, critical_speeds_with, damped_modes, unbalance_response, undamped_modes, Matrices,
+    Mode, RotorLayout, ShaftModel, Unbalance, Whirl, DOF_PER_NODE,
 };
+use mrsfd_core::{Cancel, MrsfdError};
 use nalgebra::{Complex, DMatrix};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
@@ -246,7 +248,18 @@ pub fn shaft_critical_speeds<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     boundary(|| {
         let (model, _) = shaft_from(rotor)?;
-        let found = critical_speeds(model.matrices(), &speeds_rad_s, count).map_err(to_py)?;
+        // Hundreds of dense eigenproblems of the whole model: Ctrl-C stops it between two.
+        let cancel = Cancel::new();
+        let run = interruptible(py, &cancel, || {
+            critical_speeds_with(model.matrices(), &speeds_rad_s, count, &cancel)
+        })?;
+        let found = match run.value {
+            Err(MrsfdError::Cancelled { .. }) | Ok(_) if run.signal.is_some() => {
+                let message = "interrupted: the critical speeds were not finished".to_string();
+                return Err(interrupted(py, run.signal, message, None));
+            }
+            other => other.map_err(to_py)?,
+        };
         let out = PyDict::new(py);
         let speeds: Vec<f64> = found.iter().map(|c| c.speed_rad_s).collect();
         let modes: Vec<usize> = found.iter().map(|c| c.forward_mode).collect();

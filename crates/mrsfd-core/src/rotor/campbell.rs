@@ -3,7 +3,9 @@
 
 use super::assembly::Matrices;
 use super::modal::{damped_modes, Mode, Whirl};
+use crate::cancel::Cancel;
 use crate::error::{MrsfdError, Result};
+use rayon::prelude::*;
 
 /// The lowest modes at each speed.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,10 +36,24 @@ pub struct CriticalSpeed {
 
 /// The lowest `count` modes at each of `speeds_rad_s` (ascending, ≥ 0).
 pub fn campbell(matrices: &Matrices, speeds_rad_s: &[f64], count: usize) -> Result<Campbell> {
+    campbell_with(matrices, speeds_rad_s, count, &Cancel::default())
+}
+
+/// `campbell`, the speeds in parallel (each is one dense eigenproblem of the whole model,
+/// independent of the others), stopped between two speeds by `cancel`.
+pub fn campbell_with(
+    matrices: &Matrices,
+    speeds_rad_s: &[f64],
+    count: usize,
+    cancel: &Cancel,
+) -> Result<Campbell> {
     check_speeds(speeds_rad_s)?;
     let modes = speeds_rad_s
-        .iter()
-        .map(|&w| damped_modes(matrices, w, count))
+        .par_iter()
+        .map(|&w| {
+            cancel.check(f64::NAN)?;
+            damped_modes(matrices, w, count)
+        })
         .collect::<Result<Vec<_>>>()?;
     Ok(Campbell {
         speeds_rad_s: speeds_rad_s.to_vec(),
@@ -54,12 +70,23 @@ pub fn critical_speeds(
     speeds_rad_s: &[f64],
     count: usize,
 ) -> Result<Vec<CriticalSpeed>> {
+    critical_speeds_with(matrices, speeds_rad_s, count, &Cancel::default())
+}
+
+/// `critical_speeds`, stopped by `cancel` between two eigenproblems (`Cancelled`).
+pub fn critical_speeds_with(
+    matrices: &Matrices,
+    speeds_rad_s: &[f64],
+    count: usize,
+    cancel: &Cancel,
+) -> Result<Vec<CriticalSpeed>> {
     // The lowest `count` forward modes are among the lowest 2·count of both whirls (each
     // forward mode has its backward twin below it); asked for `count` only, the second
     // forward mode was missing from every diagram and its critical speed never found.
     let modes = 2 * count;
-    let diagram = campbell(matrices, speeds_rad_s, modes)?;
+    let diagram = campbell_with(matrices, speeds_rad_s, modes, cancel)?;
     let gap = |k: usize, w: f64| -> Result<Option<f64>> {
+        cancel.check(f64::NAN)?;
         Ok(nth(&damped_modes(matrices, w, modes)?, Whirl::Forward, k).map(|f| f - w))
     };
     let mut found = Vec::new();

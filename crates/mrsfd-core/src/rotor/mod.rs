@@ -18,7 +18,9 @@ pub mod unbalance;
 
 pub use assembly::{check_support, Matrices, RotorLayout, ShaftModel, DOF_PER_NODE};
 pub use bearing::Bearing;
-pub use campbell::{campbell, critical_speeds, Campbell, CriticalSpeed};
+pub use campbell::{
+    campbell, campbell_with, critical_speeds, critical_speeds_with, Campbell, CriticalSpeed,
+};
 pub use disc::Disc;
 pub use element::ShaftElement;
 pub use material::Material;
