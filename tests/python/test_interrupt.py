@@ -339,3 +339,195 @@ def test_a_panic_is_an_internal_error_not_a_panic_exception(place, capfd):
     assert "test panic" in str(info.value)
     assert isinstance(info.value, mrsfd.MrsfdError)
     assert "panicked" not in capfd.readouterr().err  # recorded for the message, not printed
+
+
+# The general rotor (mrsfd.general): every verb and every `mrsfd rotor` command, on a small
+# model (six elements, four modes kept) so that each test takes a few seconds.
+
+
+@pytest.fixture(scope="module")
+def small_rotor():
+    import mrsfd.shaft as sh
+    from mrsfd.general import DamperStation, RotorModel
+
+    shaft = sh.FreeShaftRotor(
+        elements=[sh.ShaftElement(0.15, 0.06) for _ in range(6)],
+        discs=[sh.Disc(2, 100.0, 1.0, 0.6), sh.Disc(4, 100.0, 1.0, 0.6)],
+        unbalances=[sh.Unbalance(2, 5e-3), sh.Unbalance(4, 5e-3, 30.0)],
+    )
+    return RotorModel(shaft, [DamperStation(0), DamperStation(6)], modes=4)
+
+
+def _short_ramp():
+    from mrsfd.schedules import CosineRamp
+
+    return CosineRamp(150.0, 250.0, 0.2, 1.0)
+
+
+def _short_options():
+    from mrsfd.general import RotorRunOptions
+
+    return RotorRunOptions(t_end_s=1.4)
+
+
+def test_simulate_rotor_raises_interrupted(small_rotor):
+    from mrsfd.general import RotorRunOptions, simulate_rotor
+    from mrsfd.schedules import CosineRamp
+
+    long_ramp = CosineRamp(150.0, 250.0, 0.2, 200.0)
+    error, late = _timed_interrupt(
+        lambda: simulate_rotor(
+            small_rotor, speed=long_ramp, options=RotorRunOptions(t_end_s=200.0, record=False)
+        ),
+        after_s=1.5,
+    )
+    assert late < EXIT_BOUND_S
+    assert "interrupted at t =" in str(error)
+
+
+def test_optimize_rotor_raises_interrupted_with_the_search_so_far(small_rotor):
+    from mrsfd.general import optimize_rotor
+
+    error, late = _timed_interrupt(
+        lambda: optimize_rotor(
+            small_rotor, speed=_short_ramp(), accuracy=1e-9, options=_short_options()
+        ),
+        after_s=5.0,
+    )
+    assert late < EXIT_BOUND_S
+    partial = error.partial
+    assert isinstance(partial, mrsfd.OptimizationResult) and partial.termination == "cancelled"
+    assert partial.evaluations > 0 and np.isfinite(partial.R_um)
+
+
+def test_sweep_rotor_raises_interrupted_with_the_finished_rows(small_rotor):
+    from mrsfd.general import sweep_rotor
+
+    error, late = _timed_interrupt(
+        lambda: sweep_rotor(
+            small_rotor,
+            {"T": "0.3:1.0:20", "dT": "0.2:0.8:10"},
+            speed=_short_ramp(),
+            options=_short_options(),
+            chunk_size=4,
+        ),
+        after_s=4.0,
+    )
+    assert late < EXIT_BOUND_S
+    rows = error.partial
+    assert 0 < len(rows) < 200 and (rows["status"] == 0).all()
+    assert rows["point"].tolist() == list(range(len(rows)))
+
+
+def test_design_rotor_raises_interrupted_with_the_search_so_far(small_rotor):
+    from mrsfd.general import design_rotor
+
+    error, late = _timed_interrupt(
+        lambda: design_rotor(
+            small_rotor,
+            "pwl",
+            speed=_short_ramp(),
+            method="nelder-mead",
+            max_evaluations=5000,
+            options=_short_options(),
+        ),
+        after_s=5.0,
+    )
+    assert late < EXIT_BOUND_S
+    assert error.partial.termination == "cancelled"
+    assert 0 < error.partial.evaluations < 5000 and np.isfinite(error.partial.value)
+
+
+def test_a_search_interrupted_before_its_first_candidate_is_still_interrupted():
+    """Ctrl-C during the first batch of a design search: no candidate yet (the empty
+    history's column of objects made the partial result a TypeError)."""
+    from mrsfd.design.optimizers import minimize
+
+    def ctrl_c(xs):
+        raise KeyboardInterrupt
+
+    with pytest.raises(mrsfd.Interrupted) as info:
+        minimize("cma", ctrl_c, [0.5, 0.5], [0.0, 0.0], [1.0, 1.0])
+    assert info.value.partial.evaluations == 0
+    assert info.value.partial.termination == "cancelled"
+
+
+def test_steady_response_rotor_raises_interrupted_with_the_finished_speeds(small_rotor):
+    from mrsfd.general import steady_response_rotor
+
+    error, late = _timed_interrupt(
+        lambda: steady_response_rotor(small_rotor, np.linspace(150.0, 250.0, 400)), after_s=5.0
+    )
+    assert late < EXIT_BOUND_S
+    table = error.partial
+    assert 0 < len(table) < 400 and (table["status"] == "ok").all()
+    assert np.isfinite(table["R_um"]).all()
+
+
+@pytest.fixture(scope="module")
+def rotor_files(small_rotor, tmp_path_factory):
+    """The small rotor, and a 20-element one whose ``rotor show`` lasts tens of seconds."""
+    import mrsfd.shaft as sh
+    from mrsfd.general import DamperStation, RotorModel
+
+    folder = tmp_path_factory.mktemp("rotors")
+    small_rotor.save(folder / "small.toml")
+    shaft = sh.FreeShaftRotor(
+        elements=[sh.ShaftElement(0.045, 0.06) for _ in range(20)],
+        discs=[sh.Disc(6, 100.0, 1.0, 0.6), sh.Disc(13, 100.0, 1.0, 0.6)],
+        unbalances=[sh.Unbalance(6, 5e-3), sh.Unbalance(13, 5e-3, 30.0)],
+    )
+    RotorModel(shaft, [DamperStation(0), DamperStation(20)], modes=4).save(folder / "long.toml")
+    return folder
+
+
+ROTOR_COMMANDS = {
+    "rotor simulate": ["simulate", "small.toml", "--speed", "150,250,0.2,200", "--t-end", "200"],
+    "rotor optimize": ["optimize", "small.toml", "--speed", "150,250,0.2,1", "--t-end", "1.4"],
+    "rotor sweep": [
+        *("sweep", "small.toml", "--speed", "150,250,0.2,1", "--t-end", "1.4"),
+        *("--param", "T=0.3:1.0:20", "--param", "dT=0.2:0.8:10"),
+    ],
+    "rotor response": ["response", "small.toml", "--speeds", "150:250:400"],
+    "rotor show": ["show", "long.toml"],
+}
+OTHER_COMMANDS = {
+    "design": ["design", "--max-evaluations", "100000", "--json"],
+    "frequency-response": ["frequency-response", "--speeds", "150:250:100000", "--currents", "0"],
+}
+
+
+def _after_the_marker(start, argv: list[str], after_s: float, cwd=None):
+    """Start ``mrsfd argv``, SIGINT it ``after_s`` after its handler is in place; (exit code,
+    seconds from the signal to the exit, stdout, stderr)."""
+    env = {k: v for k, v in os.environ.items() if k != "MRSFD_TRACEBACK"}
+    process = start(_mrsfd() + argv, env={**env, "MRSFD_SIGINT_MARKER": "1"}, cwd=cwd)
+    assert process.stderr.readline() == MARKER
+    time.sleep(after_s)
+    assert process.poll() is None, "the command ended before the signal: give it more work"
+    sent = time.perf_counter()
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=30)
+    return process.returncode, time.perf_counter() - sent, out, err
+
+
+@pytest.mark.parametrize("name", sorted(ROTOR_COMMANDS))
+def test_sigint_stops_a_rotor_command_at_once(name, sigint_child, rotor_files):
+    code, elapsed, out, err = _after_the_marker(
+        sigint_child, ["rotor", *ROTOR_COMMANDS[name]], 3.0, cwd=rotor_files
+    )
+    print(f"{name}: SIGINT to exit {elapsed:.3f} s")
+    assert code == 130, (code, err)
+    assert elapsed < EXIT_BOUND_S, f"{name} took {elapsed:.2f} s to stop"
+    _assert_one_line(err)
+
+
+@pytest.mark.parametrize("name", sorted(OTHER_COMMANDS))
+def test_sigint_stops_design_and_frequency_response_at_once(name, sigint_child):
+    """The frequency response of 100 000 speeds took 5 s to stop (its envelope, built over
+    every speed after the signal)."""
+    code, elapsed, out, err = _after_the_marker(sigint_child, OTHER_COMMANDS[name], 3.0)
+    print(f"{name}: SIGINT to exit {elapsed:.3f} s")
+    assert code == 130, (code, err)
+    assert elapsed < EXIT_BOUND_S, f"{name} took {elapsed:.2f} s to stop"
+    _assert_one_line(err)

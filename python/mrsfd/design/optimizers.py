@@ -132,7 +132,8 @@ class _Counted:
     def result(self, method: str, termination: str, started: float) -> SearchResult:
         columns = ["evaluation", "batch", *self.names, "value"]
         history = pd.DataFrame(self.rows, columns=columns)
-        finite = history[np.isfinite(history["value"])]
+        # astype: with no row yet (Ctrl-C before the first batch) the column is of objects.
+        finite = history[np.isfinite(history["value"].astype(float))]
         if len(finite):
             best = finite.loc[finite["value"].idxmin()]
             x, value = best[self.names].to_numpy(dtype=float), float(best["value"])

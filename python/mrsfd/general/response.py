@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from mrsfd import _core
-from mrsfd.errors import _as_floats, _of_type
+from mrsfd.errors import Interrupted, _as_floats, _of_type
 from mrsfd.general.rotor import RotorModel
 from mrsfd.general.run import RotorRunOptions
 from mrsfd.schedules import ConstantCurrent, ConstantSpeed, CurrentSchedule
@@ -36,7 +36,8 @@ def steady_response_rotor(
     """One row per speed: ``speed_rad_s``, ``R_um`` (the largest over the output nodes),
     ``R_<node>_um`` per output node, ``min_film_<node>_um`` per damper node, ``status``
     ("ok" or the error). ``current`` (default 1 A) is held at its value at
-    ``options.start_time_s`` (default 0 s)."""
+    ``options.start_time_s`` (default 0 s). Ctrl-C (or ``cancel``) raises
+    ``mrsfd.Interrupted`` whose ``partial`` is the table of the speeds that finished."""
     _of_type("rotor", rotor, RotorModel)
     current = ConstantCurrent(1.0) if current is None else current
     _of_type("current", current, CurrentSchedule)
@@ -46,9 +47,20 @@ def steady_response_rotor(
     held = options.replace(start_time_s=options.start_time_s or 0.0, record=False)
     core_options = held.to_core(rotor, ConstantSpeed(speeds[0] if speeds else 1.0))
     core_options.pop("initial", None)
-    raw = _core.general_steady_response(
-        rotor.to_dict(), list(speeds), current.to_dict(), core_options, cancel
-    )
+    try:
+        raw = _core.general_steady_response(
+            rotor.to_dict(), list(speeds), current.to_dict(), core_options, cancel
+        )
+    except Interrupted as exc:  # the table of the speeds that finished, as for a sweep
+        partial = getattr(exc, "partial", None)
+        if isinstance(partial, list):
+            done = [p for p in partial if p.get("kind") != "Interrupted"]
+            exc.partial = _table(rotor, done)
+        raise
+    return _table(rotor, raw)
+
+
+def _table(rotor: RotorModel, raw: list[dict[str, Any]]) -> pd.DataFrame:
     outputs = list(rotor.outputs)  # type: ignore[arg-type]
     dampers = [d.node for d in rotor.dampers]
     rows = []
