@@ -301,7 +301,11 @@ fn up_and_down_sweeps_agree_where_the_response_is_single_valued() {
 
 /// Four times the article's unbalance at 0 A: the nonlinear film bends the resonance, the up
 /// sweep jumps down past it at a higher speed than the down sweep jumps up, and between the
-/// two jumps two stable orbits coexist; outside that band both sweeps agree.
+/// two jumps two stable orbits coexist; outside that band both sweeps agree. Each sweep's
+/// fold trace turns first at the fold it meets (the up sweep's at the upper fold, 204.88
+/// rad/s, a speed maximum; the down sweep's at the lower, 184.68 rad/s, a speed minimum) and
+/// the jump lands one grid step past it in the sweep's direction, onto the other sweep's
+/// orbit: down from 4787 to 815 μm at 206 rad/s, up from 1508 to 2903 μm at 184 rad/s.
 #[test]
 fn a_large_unbalance_shows_the_jump_and_coexisting_orbits() {
     let model = model_with_unbalance(200e-6);
@@ -344,7 +348,8 @@ fn a_large_unbalance_shows_the_jump_and_coexisting_orbits() {
     // Pseudo-arclength through the folds: each sweep's trace turns twice, at a saddle-node
     // fold (a multiplier through +1), so the orbit is unstable exactly between the turns, and
     // each sweep jumped within one grid step past its fold.
-    for (sweep, jump) in [(&up, jump_up), (&down, jump_down)] {
+    let mut folds = Vec::new();
+    for (sweep, jump, other) in [(&up, jump_up, &down), (&down, jump_down, &up)] {
         let fold = &sweep.fold;
         assert!(sweep.fold_stop.is_none(), "{:?}", sweep.fold_stop);
         let turns: Vec<usize> = (1..fold.len() - 1)
@@ -383,12 +388,72 @@ fn a_large_unbalance_shows_the_jump_and_coexisting_orbits() {
             "{:?} sweep: folds at {:.3} and {:.3} rad/s, jumped at {jump} rad/s",
             sweep.direction, first_fold, fold[turns[1]].speed_rad_s
         );
-        // Within one grid step (2 rad/s) of the fold, and on the far side of it.
+        // The first turn is the fold the sweep meets: a speed maximum (the upper fold) for
+        // the up sweep, a minimum (the lower fold) for the down sweep; the second the other.
+        let going = up_or_down(sweep.direction);
+        let first_step = fold[turns[0]].speed_rad_s - fold[turns[0] - 1].speed_rad_s;
         assert!(
-            (jump - first_fold).abs() < 2.0,
-            "fold {first_fold}, jump {jump}"
+            first_step * going > 0.0,
+            "{:?} sweep: its trace turns first against its direction",
+            sweep.direction
+        );
+        assert!(
+            (fold[turns[1]].speed_rad_s - first_fold) * going < 0.0,
+            "{:?} sweep: folds {first_fold}, {}",
+            sweep.direction,
+            fold[turns[1]].speed_rad_s
+        );
+        // Within one grid step (2 rad/s) past the fold in the sweep's direction: the up sweep
+        // lands above the upper fold, the down sweep below the lower one.
+        let past = (jump - first_fold) * going;
+        assert!(
+            past > 0.0 && past <= 2.0,
+            "{:?} sweep: fold {first_fold}, jump {jump}",
+            sweep.direction
+        );
+        // Down onto the small orbits for the up sweep, up onto the large ones for the down
+        // sweep: the orbit it lands on is the other sweep's at that speed.
+        let k = sweep.points.iter().position(|p| p.jumped).unwrap();
+        let (before, landed) = (
+            sweep.points[k - 1].max_radial_displacement_m,
+            sweep.points[k].max_radial_displacement_m,
+        );
+        let (theirs, _) = at(other, jump).unwrap();
+        println!(
+            "{:?} sweep: R {:.3} → {:.3} μm at the jump, the {:?} sweep's {:.3} μm",
+            sweep.direction,
+            before * 1e6,
+            landed * 1e6,
+            other.direction,
+            theirs * 1e6
+        );
+        assert!(
+            (landed - before) * going < 0.0,
+            "{:?} sweep: R {before} → {landed} at the jump",
+            sweep.direction
+        );
+        assert!(
+            (landed - theirs).abs() < 1e-8,
+            "{:?} sweep at {jump} rad/s: {landed} vs the other sweep's {theirs}",
+            sweep.direction
         );
         assert!(fold.iter().any(|p| !p.stable));
+        folds.push((first_fold, fold[turns[1]].speed_rad_s));
+    }
+    // Both traces find the same two folds (the turns are sampled: measured 0.002 and 0.010
+    // rad/s apart).
+    let ((upper, lower), (lower_again, upper_again)) = (folds[0], folds[1]);
+    assert!(
+        (upper - upper_again).abs() < 0.1 && (lower - lower_again).abs() < 0.1,
+        "{folds:?}"
+    );
+}
+
+/// +1 for a sweep up in speed, −1 for one down.
+fn up_or_down(direction: Direction) -> f64 {
+    match direction {
+        Direction::Up => 1.0,
+        Direction::Down => -1.0,
     }
 }
 
