@@ -228,12 +228,13 @@ def at_least(**shares: float):
     of the film force on 3 % of examples) fails instead of leaving a branch nearly untested.
 
     Hypothesis's examples are not independent draws: over 3 to 11 runs of 100 examples a
-    property's result share swung by ±10 % or more (simulate 17–40 %, batch 24–32 %, optimize
-    42–78 %, every point 54–66 %, film force 41–62 % with contact 6–27 %, options 17–37 %,
-    configuration 19–20 %), so each floor lies below the lowest share measured and above what
-    the flattened ``one_of`` gave (simulate 10 %, batch 11 %, optimize 0–4 %, every point 25 %,
-    film force 3–4 % with contact 1 %, options 6 %). With fewer than 100 examples
-    (``MRSFD_FUZZ_EXAMPLES``) the shares are too noisy to bound and only the outcomes are checked.
+    property's result share swung by ±10 % or more (simulate 26–53 %, options 60–67 %, batch
+    22–35 %, optimize 42–78 %, every point 52–84 %, film force 32–62 % with contact 9–15 %,
+    dissipation 68–86 %, configuration 11–21 %), so each floor lies below the lowest share
+    measured and above what the flattened ``one_of`` gave (simulate 10 %, options 6 %, batch
+    11 %, optimize 0–4 %, every point 25 %, film force 3–4 % with contact 1 %). With fewer than
+    100 examples (``MRSFD_FUZZ_EXAMPLES``) the shares are too noisy to bound and only the
+    outcomes are checked.
     """
 
     def decorate(test):
@@ -329,7 +330,10 @@ _ALIASES = {"start_time_s": ("start time",)}
 
 @st.composite
 def options_fields(draw) -> tuple[dict, str | None]:
-    fields = draw(st.fixed_dictionaries({}, optional=_plausible_options))
+    # t_end_s always: without it a run goes to the article's 13 s (a SolverError at max_steps).
+    required = {"t_end_s": _plausible_options["t_end_s"]}
+    optional = {k: v for k, v in _plausible_options.items() if k != "t_end_s"}
+    fields = draw(st.fixed_dictionaries(required, optional=optional))
     if fields.get("initial") == "rest":  # a rest start runs from 0 s: end it early
         fields["t_end_s"] = 0.05
         fields.pop("window_s", None)
@@ -348,7 +352,7 @@ def _names(message: str, field: str) -> bool:
     )
 
 
-@at_least(result=0.10)
+@at_least(result=0.30)
 @fuzz
 @given(case=options_fields())
 def test_options_are_checked_by_name(case):
@@ -520,7 +524,7 @@ def _is_pair(value, bound: float) -> bool:
     current=mostly(st.floats(0.0, 2.0)),
     position=mostly(
         weighted(
-            (2, st.tuples(st.floats(-1.2e-3, 1.2e-3), st.floats(-1.2e-3, 1.2e-3))),
+            (1, st.tuples(st.floats(-1.2e-3, 1.2e-3), st.floats(-1.2e-3, 1.2e-3))),
             (1, _at_the_ring),
         )
     ),
@@ -631,7 +635,7 @@ def _header_names(value: str) -> list[str]:
         return []
 
 
-@at_least(result=0.10)
+@at_least(result=0.05)
 @fuzz
 @given(
     line=st.sampled_from(_KEYED),
