@@ -101,6 +101,7 @@ _SUBMODULES = {
     "linear",
     "model",
     "optimization",
+    "outputs",
     "phase",
     "plotting",
     "response",
