@@ -24,7 +24,7 @@ fn any_value() -> impl Strategy<Value = f64> {
     ]
 }
 
-const FIELDS: usize = 16;
+const FIELDS: usize = 17;
 
 /// `default` cases, times `MRSFD_FUZZ_SCALE` (1 unless set).
 fn cases(default: u32) -> u32 {
@@ -71,10 +71,11 @@ fn set_field(m: &mut Model, i: usize, v: f64) -> &'static str {
         ),
         13 => (&mut f.yield_stress_exponent, "fluid.yield_stress_exponent"),
         14 => (&mut f.relative_permeability, "fluid.relative_permeability"),
-        _ => (
+        15 => (
             &mut f.damper_design_parameter,
             "fluid.damper_design_parameter",
         ),
+        _ => (&mut f.coil_time_constant_s, "fluid.coil_time_constant_s"),
     };
     *slot = v;
     name
@@ -110,7 +111,33 @@ fn field_values(m: &Model) -> [f64; FIELDS] {
         f.yield_stress_exponent,
         f.relative_permeability,
         f.damper_design_parameter,
+        f.coil_time_constant_s,
     ]
+}
+
+/// A plausible value in the wrong field: some field's article value times 10^[−1, 1] (a unit
+/// slip or a swapped key), which trips the checks between two fields as `any_value` seldom does.
+fn another_fields_value() -> impl Strategy<Value = f64> {
+    (0..FIELDS, -1.0..1.0f64).prop_map(|(k, e)| field_values(&Model::article())[k] * 10f64.powf(e))
+}
+
+/// The one other field that may be named when `name` is set out of line with it, and whether
+/// their check fails: a check between two fields names the second (η_C > η names the core
+/// viscosity, c < D/2 the clearance), so setting η or D can be refused by that partner, and
+/// no field can be refused by any other.
+fn partner(name: &str, m: &Model) -> Option<(&'static str, bool)> {
+    let (f, d) = (&m.fluid, &m.damper);
+    match name {
+        "fluid.viscosity_pa_s" => Some((
+            "fluid.core_viscosity_pa_s",
+            f.core_viscosity_pa_s <= f.viscosity_pa_s,
+        )),
+        "damper.gap_diameter_m" => Some((
+            "damper.clearance_m",
+            d.clearance_m >= 0.5 * d.gap_diameter_m,
+        )),
+        _ => None,
+    }
 }
 
 /// Every field of the article's model scaled by 10^[−0.5, 0.5], any film model, and (half the
@@ -138,11 +165,21 @@ fn models() -> impl Strategy<Value = Model> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(cases(400)))]
+    // The film force property rejects invalid models, models without a film and currents out
+    // of range (about three cases in four): room for that many rejections at any scale.
+    #![proptest_config(ProptestConfig {
+        cases: cases(400),
+        max_global_rejects: 10 * cases(400),
+        ..ProptestConfig::default()
+    })]
 
-    /// One field set to anything: accepted, or refused naming that very field.
+    /// One field set to anything: accepted, or refused naming that very field (or, for η and
+    /// D, their partner in a check between two fields, and only when that check fails).
     #[test]
-    fn any_model_field_is_accepted_or_named(field in 0..FIELDS, value in any_value()) {
+    fn any_model_field_is_accepted_or_named(
+        field in 0..FIELDS,
+        value in prop_oneof![any_value(), another_fields_value()],
+    ) {
         let mut m = Model::article();
         let name = set_field(&mut m, field, value);
         match m.validate() {
@@ -151,9 +188,39 @@ proptest! {
                 prop_assert!(c.free_rad_s.is_finite() && c.locked_rad_s.is_finite());
             }
             Err(MrsfdError::InvalidInput { field: named, .. }) => {
-                // A field can also be refused by its partner (η_C > η, c < D/2).
-                let partners = ["fluid.core_viscosity_pa_s", "damper.clearance_m"];
-                prop_assert!(named == name || partners.contains(&named.as_str()), "{named} for {name}");
+                if named != name {
+                    prop_assert_eq!(
+                        partner(name, &m),
+                        Some((named.as_str(), true)),
+                        "{} named for {} = {}",
+                        named,
+                        name,
+                        value
+                    );
+                }
+            }
+            Err(e) => prop_assert!(false, "not an input error: {e}"),
+        }
+    }
+
+    /// η set around η_C, or D around 2c (within their own ranges: η ≤ 1e4 Pa s): accepted
+    /// while their check holds, else refused naming the partner (η_C, c).
+    #[test]
+    fn a_field_against_its_partner_names_the_partner(which in 0..2usize, e in -1.0..0.5f64) {
+        let mut m = Model::article();
+        let (field, partner_value) = if which == 0 {
+            (10, m.fluid.core_viscosity_pa_s)
+        } else {
+            (7, 2.0 * m.damper.clearance_m)
+        };
+        let value = partner_value * 10f64.powf(e);
+        let name = set_field(&mut m, field, value);
+        let (partner_name, fails) = partner(name, &m).unwrap();
+        match m.validate() {
+            Ok(()) => prop_assert!(!fails, "{name} = {value} accepted"),
+            Err(MrsfdError::InvalidInput { field: named, .. }) => {
+                prop_assert!(fails, "{name} = {value} refused as {named}");
+                prop_assert_eq!(named.as_str(), partner_name);
             }
             Err(e) => prop_assert!(false, "not an input error: {e}"),
         }
@@ -168,12 +235,13 @@ proptest! {
         velocity in (any_value(), any_value(), -6.0..1.0f64, 0.0..6.3f64),
         wild_state in any::<bool>(),
     ) {
-        if model.validate().is_err() {
-            return Ok(());
-        }
-        let Ok(Some(film)) = Film::new(&model, FilmQuadrature::default()) else {
-            return Ok(());
-        };
+        prop_assume!(model.validate().is_ok());
+        // A valid model always builds its film; only "none" and "rigid" have none.
+        let film = Film::new(&model, FilmQuadrature::default()).expect("a valid model's film");
+        let filmless = matches!(model.damper.film_model, FilmModel::NoFilm | FilmModel::Rigid);
+        prop_assert_eq!(film.is_none(), filmless, "{:?}", model.damper.film_model);
+        prop_assume!(!filmless);
+        let film = film.unwrap();
         let c = model.damper.clearance_m;
         let (p, v) = if wild_state {
             ([position.0, position.1], [velocity.0, velocity.1])
@@ -184,9 +252,8 @@ proptest! {
                 [speed * velocity.3.cos(), speed * velocity.3.sin()],
             )
         };
-        if current_in_range("current", current).is_err() {
-            return Ok(()); // the callers check the current (a schedule, the binding)
-        }
+        // The callers check the current (a schedule, the binding).
+        prop_assume!(current_in_range("current", current).is_ok());
         match film.force(current, p, v) {
             Ok(f) => {
                 prop_assert!(f.force.iter().all(|x| x.is_finite()), "{:?} at {p:?}, {v:?}", f.force);
