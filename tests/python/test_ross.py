@@ -3,8 +3,8 @@ example rotor, ``ross.rotor_example()``: six steel elements, two discs, two line
 bearings (docs/theory/multi-dof.md §14). Imported through its assembled matrices and rebuilt
 from its element data; natural frequencies, damped frequencies and critical speeds within 10⁻⁹
 (they agree to about 10⁻¹¹, docs/theory/multi-dof.md §14), the steady unbalance response within
-10⁻⁶ (issue 12). Each test prints its table (``pytest -s``). ROSS is in the test extra: a
-failing ``import ross`` fails the suite (it is not skipped)."""
+10⁻¹¹ (it agrees to 2·10⁻¹³; issue 12). Each test prints its table (``pytest -s``). ROSS is in
+the test extra: a failing ``import ross`` fails the suite (it is not skipped)."""
 
 from __future__ import annotations
 
@@ -176,9 +176,10 @@ def test_unbalance_response_matches_ross(which, example, damped):
                 f"{probe:>4} {w:>8.0f} {1e6 * rx[i]:>10.4f} {1e6 * oy[i]:>10.4f} "
                 f"{1e6 * ry[i]:>10.4f} {1e6 * oz[i]:>10.4f}"
             )
-        np.testing.assert_allclose(oy, rx, rtol=1e-2)
-        np.testing.assert_allclose(oz, ry, rtol=1e-2)
+        # Measured: 4.7e-14 (example), 1.7e-13 (damped), magnitudes and complex amplitudes.
+        np.testing.assert_allclose(oy, rx, rtol=1e-11)
+        np.testing.assert_allclose(oz, ry, rtol=1e-11)
         # The complex amplitudes too (same sign and phase convention, §13).
         y, z = ours.node(probe)
-        np.testing.assert_allclose(y, ross.forced_resp[6 * probe], rtol=1e-6)
-        np.testing.assert_allclose(z, ross.forced_resp[6 * probe + 1], rtol=1e-6)
+        np.testing.assert_allclose(y, ross.forced_resp[6 * probe], rtol=1e-11)
+        np.testing.assert_allclose(z, ross.forced_resp[6 * probe + 1], rtol=1e-11)
