@@ -531,3 +531,37 @@ def test_sigint_stops_design_and_frequency_response_at_once(name, sigint_child):
     assert code == 130, (code, err)
     assert elapsed < EXIT_BOUND_S, f"{name} took {elapsed:.2f} s to stop"
     _assert_one_line(err)
+
+
+def test_sigint_stops_rotor_show_inside_one_long_eigenproblem(sigint_child, tmp_path):
+    """On a 200-element shaft one dense eigenproblem of ``rotor show`` lasts a minute and
+    cannot look at the cancel flag: the call returns without it (the worker ends on its own),
+    so the one line comes at once; the exit follows the interpreter's shutdown."""
+    import mrsfd.shaft as sh
+    from mrsfd.general import DamperStation, RotorModel
+
+    shaft = sh.FreeShaftRotor(
+        elements=[sh.ShaftElement(0.0045, 0.06) for _ in range(200)],
+        discs=[sh.Disc(66, 100.0, 1.0, 0.6), sh.Disc(133, 100.0, 1.0, 0.6)],
+        unbalances=[sh.Unbalance(66, 5e-3)],
+    )
+    RotorModel(shaft, [DamperStation(0), DamperStation(200)], modes=4).save(tmp_path / "r.toml")
+    env = {k: v for k, v in os.environ.items() if k != "MRSFD_TRACEBACK"}
+    process = sigint_child(
+        _mrsfd() + ["rotor", "show", str(tmp_path / "r.toml")],
+        env={**env, "MRSFD_SIGINT_MARKER": "1"},
+    )
+    assert process.stderr.readline() == MARKER
+    # Inside the first eigenproblems by then: the assembly and the natural frequencies before
+    # them (one call each, a second or two here) do not look for a signal.
+    time.sleep(8.0)
+    assert process.poll() is None
+    sent = time.perf_counter()
+    process.send_signal(signal.SIGINT)
+    line = process.stderr.readline()
+    said = time.perf_counter() - sent
+    out, rest = process.communicate(timeout=30)
+    print(f"rotor show, 200 elements: the line {said:.3f} s after SIGINT")
+    assert process.returncode == 130
+    assert said < EXIT_BOUND_S
+    _assert_one_line(line + rest)

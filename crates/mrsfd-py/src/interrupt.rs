@@ -97,6 +97,60 @@ pub fn interruptible<T: Send>(
     }
 }
 
+/// After a signal, how long `interruptible_owned` waits for the work to see the cancel flag.
+const GRACE: Duration = Duration::from_millis(100);
+
+/// `interruptible` for work that owns its data and may sit in one step that cannot look at
+/// the cancel flag for long (one dense eigenproblem of a 200-element shaft takes a minute):
+/// after a signal it waits at most `GRACE`, then returns `value: None` and leaves the worker
+/// to end on its own at its next check, its result dropped.
+pub fn interruptible_owned<T: Send + 'static>(
+    py: Python<'_>,
+    cancel: &Cancel,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<Finished<Option<T>>> {
+    let (done, wait) = channel();
+    std::thread::spawn(move || {
+        let _ = done.send(catch_unwind(AssertUnwindSafe(work)));
+    });
+    let (outcome, signal) = py.detach(move || {
+        let mut signal: Option<PyErr> = None;
+        let mut deadline = None;
+        loop {
+            match wait.recv_timeout(POLL) {
+                Ok(outcome) => return (Some(outcome), signal),
+                Err(RecvTimeoutError::Timeout) => {
+                    if signal.is_none() {
+                        if let Err(e) = Python::attach(|py| py.check_signals()) {
+                            signal = Some(e);
+                            cancel.cancel();
+                            deadline = Some(std::time::Instant::now() + GRACE);
+                        }
+                    }
+                    if deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+                        return (None, signal);
+                    }
+                }
+                Err(RecvTimeoutError::Disconnected) => {
+                    let lost = Box::new("the worker thread ended without a result");
+                    return (Some(Err(lost as Box<dyn std::any::Any + Send>)), signal);
+                }
+            }
+        }
+    });
+    match outcome {
+        Some(Ok(value)) => Ok(Finished {
+            value: Some(value),
+            signal,
+        }),
+        Some(Err(payload)) => Err(internal_error(payload.as_ref())),
+        None => Ok(Finished {
+            value: None,
+            signal,
+        }),
+    }
+}
+
 /// The exception for an interrupted call: `Interrupted(message)` with `partial` set, when the
 /// signal handler raised `KeyboardInterrupt` (the default) or the token was raised; whatever
 /// else a custom handler raised is passed on as it is.

@@ -5,7 +5,7 @@
 
 use crate::convert::{given, Section};
 use crate::errors::{boundary, invalid, to_py};
-use crate::interrupt::{interrupted, interruptible};
+use crate::interrupt::{interrupted, interruptible_owned};
 use crate::table::from_table;
 use mrsfd_core::rotor::response::check_unbalances;
 use mrsfd_core::rotor::{
@@ -249,16 +249,23 @@ pub fn shaft_critical_speeds<'py>(
     boundary(|| {
         let (model, _) = shaft_from(rotor)?;
         // Hundreds of dense eigenproblems of the whole model: Ctrl-C stops it between two.
+        // One of them takes a minute on a 200-element shaft: the worker owns its data, so
+        // Ctrl-C need not wait for it.
         let cancel = Cancel::new();
-        let run = interruptible(py, &cancel, || {
-            critical_speeds_with(model.matrices(), &speeds_rad_s, count, &cancel)
+        let (matrices, flag) = (model.matrices().clone(), cancel.clone());
+        let run = interruptible_owned(py, &cancel, move || {
+            critical_speeds_with(&matrices, &speeds_rad_s, count, &flag)
         })?;
         let found = match run.value {
-            Err(MrsfdError::Cancelled { .. }) | Ok(_) if run.signal.is_some() => {
+            None => {
                 let message = "interrupted: the critical speeds were not finished".to_string();
                 return Err(interrupted(py, run.signal, message, None));
             }
-            other => other.map_err(to_py)?,
+            Some(Err(MrsfdError::Cancelled { .. }) | Ok(_)) if run.signal.is_some() => {
+                let message = "interrupted: the critical speeds were not finished".to_string();
+                return Err(interrupted(py, run.signal, message, None));
+            }
+            Some(other) => other.map_err(to_py)?,
         };
         let out = PyDict::new(py);
         let speeds: Vec<f64> = found.iter().map(|c| c.speed_rad_s).collect();

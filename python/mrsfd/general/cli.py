@@ -187,18 +187,23 @@ def _options(args: argparse.Namespace, **changes: Any) -> Any:
 
 
 def _show(args: argparse.Namespace) -> None:
+    from mrsfd.cli import _progress
+
     model = _model(args)
-    out = {
+    out: dict[str, Any] = {
         "nodes": model.node_count,
         "dampers": [d.node for d in model.dampers],
         "outputs": list(model.outputs),
         "modes": model.modes,
         "coordinates": int(model.transform.shape[1]),
-        "critical_speeds_free_rad_s": [c.speed_rad_s for c in model.critical_speeds(count=3)],
-        "critical_speeds_locked_rad_s": [
-            c.speed_rad_s for c in model.critical_speeds(count=3, dampers="locked")
-        ],
     }
+    # The slow part: each is some 600 dense eigenproblems of the whole (unreduced) model, a
+    # cost that grows as the cube of its size (20 elements: about 20 s each on 2 cores).
+    with _progress(not args.json, "critical speeds, dampers free and locked", 2) as tick:
+        for state in ("free", "locked"):
+            speeds = model.critical_speeds(count=3, dampers=state)
+            out[f"critical_speeds_{state}_rad_s"] = [c.speed_rad_s for c in speeds]
+            tick()
     if args.json:
         print(json.dumps(out))
         return
