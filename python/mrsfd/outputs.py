@@ -23,7 +23,9 @@ still print the result it computed and name each path that could not be written.
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import os
+import shutil
 import stat
 import tempfile
 from collections.abc import Callable, Sequence
@@ -45,8 +47,11 @@ __all__ = [
     "write_outputs",
 ]
 
-#: What ``DataFrame.to_csv`` writes: CSV, compressed as its suffix says.
-CSV = (".csv", ".csv.gz", ".csv.bz2", ".csv.xz", ".csv.zip", ".csv.zst")
+#: What ``DataFrame.to_csv`` writes: CSV, compressed as its suffix says (Zstandard only where
+#: pandas has its ``zstandard`` module: a check must not pass what the write cannot do).
+CSV = (".csv", ".csv.gz", ".csv.bz2", ".csv.xz", ".csv.zip") + (
+    (".csv.zst",) if importlib.util.find_spec("zstandard") else ()
+)
 #: A configuration file (``mrsfd design --save``).
 TOML = (".toml",)
 #: A Parquet file.
@@ -66,10 +71,13 @@ class OutputWriteError(MrsfdError):
 def image_suffixes() -> tuple[str, ...]:
     """The suffixes matplotlib can write here, and ``""`` (no suffix: PNG); ``ImportError``
     without matplotlib."""
+    import matplotlib
     from matplotlib.figure import Figure
 
-    kinds = Figure().canvas.get_supported_filetypes()
-    return ("", *sorted(f".{k}" for k in kinds if k not in ("raw", "rgba")))
+    kinds = set(Figure().canvas.get_supported_filetypes()) - {"raw", "rgba"}
+    if shutil.which(matplotlib.rcParams["pgf.texsystem"]) is None:
+        kinds.discard("pgf")  # matplotlib writes PGF through a TeX program
+    return ("", *sorted(f".{k}" for k in kinds))
 
 
 def image_format(path: str | os.PathLike[str]) -> str:
@@ -192,15 +200,35 @@ def _mode(target: Path) -> int:
     try:
         return stat.S_IMODE(target.stat().st_mode)
     except OSError:
-        mask = os.umask(0)
-        os.umask(mask)
-        return 0o666 & ~mask
+        return 0o666 & ~_umask()
+
+
+def _umask() -> int:
+    """The process's umask, read without changing it where Linux shows it (``os.umask`` can
+    only read it by setting it, for every thread at once: a file another thread creates in
+    that moment would be world-writable); elsewhere read once and kept."""
+    global _UMASK
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    if _UMASK is None:
+        _UMASK = os.umask(0)
+        os.umask(_UMASK)
+    return _UMASK
+
+
+_UMASK: int | None = None
 
 
 def write_outputs(writes: Sequence[tuple[str, str, Callable[[str], object]]]) -> list[str]:
     """Try each ``(flag, path, write)`` with ``write_atomically``; the messages of those that
-    failed with an ``OSError``, each naming its flag and path (empty: all written). Every
-    output is tried, whatever failed before it."""
+    failed, each naming its flag and path (empty: all written). Every output is tried, whatever
+    failed before it, and any failure of a writer (an ``OSError``, a library the format needs
+    missing, a renderer's error) is a message: the result computed is never lost to it."""
     failed = []
     for flag, path, write in writes:
         try:
@@ -208,4 +236,6 @@ def write_outputs(writes: Sequence[tuple[str, str, Callable[[str], object]]]) ->
         except OSError as exc:
             reason = exc.strerror or str(exc)
             failed.append(f"cannot write {flag} {path}: {reason}")
+        except Exception as exc:  # noqa: BLE001 - the result is printed whatever the writer did
+            failed.append(f"cannot write {flag} {path}: {type(exc).__name__}: {exc}")
     return failed

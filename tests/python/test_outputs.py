@@ -16,6 +16,7 @@ import mrsfd.general
 import mrsfd.response
 import mrsfd.shaft as sh
 import pytest
+from mrsfd import outputs
 from mrsfd.cli import main
 from mrsfd.general import DamperStation, RotorModel
 from mrsfd.outputs import (
@@ -256,3 +257,39 @@ def test_write_atomically_keeps_the_old_file_on_failure_and_its_mode_on_success(
     write_atomically(link, lambda name: Path(name).write_text("mine"))
     assert outside.read_text() == "keep" and not link.is_symlink()
     assert link.read_text() == "mine"
+
+
+def test_a_writer_that_fails_otherwise_than_by_oserror_keeps_the_result(monkeypatch, capsys):
+    """A format's library missing at write time (pandas' ``zstandard``, matplotlib's TeX) is
+    one more failed write, not a lost result: the summary is printed, the path named."""
+    import pandas
+
+    def missing(*args, **kwargs):
+        raise ImportError("Missing optional dependency 'zstandard'.")
+
+    monkeypatch.setattr(pandas.DataFrame, "to_csv", missing)
+    assert main(["simulate", "--t-end", "10.3", "--json", "--csv", "/dev/null"]) == 1
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["t_end_s"] == 10.3
+    assert "cannot write --csv /dev/null: ImportError: Missing optional dependency" in captured.err
+
+
+def test_the_suffixes_offered_are_ones_this_machine_writes():
+    """``.csv.zst`` only with ``zstandard``, ``.pgf`` only with the TeX program matplotlib
+    calls for it: a check that passes must not be followed by a write that cannot be done."""
+    import importlib.util
+    import shutil
+
+    import matplotlib
+
+    assert (".csv.zst" in outputs.CSV) == (importlib.util.find_spec("zstandard") is not None)
+    has_tex = shutil.which(matplotlib.rcParams["pgf.texsystem"]) is not None
+    assert (".pgf" in outputs.image_suffixes()) == has_tex
+
+
+def test_the_umask_is_read_without_being_changed():
+    mask = os.umask(0o027)
+    try:
+        assert outputs._umask() == 0o027
+    finally:
+        os.umask(mask)

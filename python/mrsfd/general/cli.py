@@ -131,7 +131,7 @@ def _sweep(args: argparse.Namespace) -> None:
         params[name.strip()] = values.strip()
     if not params:
         raise UsageError("give at least one --param NAME=VALUES")
-    _check_outputs(("--out", args.out, CSV + PARQUET))
+    _check_outputs(("--out", args.out, (*CSV, *PARQUET, "")))  # no suffix: Parquet, as before
     rows = sweep_rotor(
         _model(args),
         params,
@@ -143,8 +143,8 @@ def _sweep(args: argparse.Namespace) -> None:
     )
     failed = []
     if args.out:
-        parquet = args.out.endswith(PARQUET)
-        write = rows.to_parquet if parquet else rows.to_csv
+        csv = args.out.lower().endswith(CSV)  # as the check, whatever the case
+        write = rows.to_csv if csv else rows.to_parquet
         failed = _write_outputs([("--out", args.out, lambda f: write(f, index=False))])
     ok = rows[rows.status == 0]
     best = ok.nsmallest(1, "R_um")
