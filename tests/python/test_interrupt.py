@@ -164,11 +164,13 @@ def test_sigint_before_the_handler_still_stops_the_command_at_once(sigint_child)
 
 BATCH_SCRIPT = textwrap.dedent(
     """
-    import json, sys
+    import json, os, sys
     import numpy as np
     import mrsfd
+    from mrsfd import evaluate_batch
+    os.write(2, b"calling\\n")
     try:
-        mrsfd.evaluate_batch(start_s=np.linspace(10.3, 10.9, 4000), duration_s=np.full(4000, 0.5))
+        evaluate_batch(start_s=np.linspace(10.3, 10.9, 4000), duration_s=np.full(4000, 0.5))
     except mrsfd.Interrupted as exc:
         table = exc.partial
         print(json.dumps({
@@ -182,9 +184,16 @@ BATCH_SCRIPT = textwrap.dedent(
 
 
 def test_sigint_stops_a_batch_and_keeps_the_finished_points(sigint_child):
-    code, elapsed, out, err = _interrupt(
-        sigint_child, [sys.executable, "-c", BATCH_SCRIPT], after_s=3.0
-    )
+    """The signal 1 s after the script says it calls the core (3 s after the start could
+    land in its imports on a loaded host: a KeyboardInterrupt traceback, exit -2)."""
+    process = sigint_child([sys.executable, "-c", BATCH_SCRIPT])
+    assert process.stderr.readline() == "calling\n"
+    time.sleep(1.0)
+    assert process.poll() is None
+    sent = time.perf_counter()
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=30)
+    code, elapsed = process.returncode, time.perf_counter() - sent
     print(f"evaluate_batch: SIGINT to exit {elapsed:.3f} s")
     assert code == 130, err
     assert elapsed < EXIT_BOUND_S
