@@ -416,3 +416,36 @@ def test_a_ross_rotor_gives_the_same_bits_in_every_process():
     lines = [[line for line in out.splitlines() if line[:2] in ("T ", "R ")] for out in outputs]
     assert len(lines[0]) == 2, outputs[0]
     assert lines[0] == lines[1]
+
+
+def test_critical_speeds_follow_modes_by_shape_on_rosss_magnetic_bearing_rotor():
+    """Issue 18: on ROSS's rotor_amb_example, bearings at 0 rad/s (outside their table, so
+    ROSS extrapolates them to 0.02 N/m) leave an overdamped rigid-body pair that enters the
+    diagram (ζ < 0.99) at speed and shifted the ranks: the first forward "branch" jumped from
+    655 to 2.5 rad/s and a critical speed was reported at 73.89 rad/s, where no mode is. Each
+    critical speed found is a speed where one of our forward modes is at the speed; with the
+    bearings taken near the crossing it is where ROSS's own forward mode is (run_modal:
+    663.9828 at 663.9862 rad/s, 5e-6 relative)."""
+    from mrsfd.errors import MrsfdWarning
+
+    rs = _ross()
+    amb = rs.rotor_amb_example()
+    grid = np.linspace(0.0, 1000.0, 21)
+    with pytest.warns(MrsfdWarning, match="outside its table"):
+        at_rest = sh.ShaftRotor.from_ross(amb)
+    found = at_rest.critical_speeds(grid, count=3)
+    print("bearings at 0 rad/s:", found)
+    assert [c.forward_mode for c in found] == [1]
+    for c in found:
+        modes = at_rest.damped_modes(c.speed_rad_s, 8)
+        forward = modes.frequency_rad_s[0][np.array(modes.whirl[0]) == "forward"]
+        assert np.abs(forward - c.speed_rad_s).min() <= 1e-6 * c.speed_rad_s
+    near = sh.ShaftRotor.from_ross(amb, speed_rad_s=664.0).critical_speeds(grid, count=3)
+    print("bearings at 664 rad/s:", near)
+    assert len(near) == 3
+    w = near[-1].speed_rad_s
+    ross_modes = amb.run_modal(speed=w, num_modes=16)
+    forward = ross_modes.wd[np.array(ross_modes.whirl_direction()) == "Forward"]
+    nearest = forward[np.argmin(np.abs(forward - w))]
+    print(f"critical {w:.6f} rad/s, ROSS's forward mode there {nearest:.6f} rad/s")
+    assert nearest == pytest.approx(w, rel=5e-5)
