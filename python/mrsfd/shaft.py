@@ -23,6 +23,7 @@ import dataclasses
 import math
 import os
 import re
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +35,7 @@ from mrsfd import _core
 from mrsfd.errors import (
     ConfigError,
     InvalidInputError,
+    MrsfdWarning,
     _as_float,
     _as_int,
     _invalid,
@@ -335,7 +337,8 @@ class ShaftRotor:
         cls, rotor: Any, unbalances: Sequence[Unbalance] = (), speed_rad_s: float = 0.0
     ) -> ShaftRotor:
         """A ROSS ``Rotor``'s assembled matrices and node numbering (docs/theory/multi-dof.md
-        §14). Bearing coefficients that depend on speed are taken at ``speed_rad_s``."""
+        §14). Bearing coefficients that depend on speed are taken at ``speed_rad_s``; outside
+        a bearing's table (where ROSS extrapolates) an MrsfdWarning says so."""
         matrices = _ross_matrices(rotor, _as_float("speed_rad_s", speed_rad_s))
         return cls.from_matrices(*matrices, unbalances=unbalances)
 
@@ -476,6 +479,7 @@ def _ross_matrices(rotor: Any, speed_rad_s: float) -> tuple[np.ndarray, ...]:
     lateral = (0, 1, 3, 4) if per_node == 6 else (0, 1, 2, 3)
     keep = [per_node * n + d for n in range(nodes) for d in lateral]
     rest = [i for i in range(per_node * nodes) if i not in set(keep)]
+    _warn_extrapolated_bearings(rotor, speed_rad_s)
     full = _ross_assembled(rotor, speed_rad_s)
     for name, a in full.items():
         coupling = np.abs(a[np.ix_(keep, rest)]).max(initial=0.0)
@@ -524,6 +528,24 @@ def _ross_assembled(rotor: Any, speed_rad_s: float) -> dict[str, np.ndarray]:
         if not np.allclose(out[name], theirs, rtol=0.0, atol=1e-12 * np.abs(theirs).max()):
             return {name: np.asarray(f(), dtype=float) for name, f in own.items()}
     return out
+
+
+def _warn_extrapolated_bearings(rotor: Any, speed_rad_s: float) -> None:
+    """ROSS's warning of ``_check_frequency_array``: a bearing whose coefficients depend on
+    speed is taken at ``speed_rad_s``, which lies outside its table (ROSS's spline then
+    extrapolates: a compressor's bearing came out at a seventh of its stiffness at 0 rad/s)."""
+    for b in rotor.bearing_elements:
+        frequency = getattr(b, "frequency", None)
+        table = np.atleast_1d(np.asarray([] if frequency is None else frequency, dtype=float))
+        if table.size > 1 and not table.min() <= speed_rad_s <= table.max():
+            warnings.warn(
+                f"ROSS bearing {getattr(b, 'tag', '?')} at node {int(b.n)}: its coefficients "
+                f"depend on speed and are taken at speed_rad_s = {speed_rad_s:g} rad/s, outside "
+                f"its table ({table.min():g} to {table.max():g} rad/s; ROSS extrapolates); "
+                "give speed_rad_s inside the table, the speed the study runs at",
+                MrsfdWarning,
+                stacklevel=4,
+            )
 
 
 def fields_equal(a: Any, b: object, kind: type) -> Any:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import re
 import warnings
 
 import mrsfd
@@ -449,3 +450,32 @@ def test_critical_speeds_follow_modes_by_shape_on_rosss_magnetic_bearing_rotor()
     nearest = forward[np.argmin(np.abs(forward - w))]
     print(f"critical {w:.6f} rad/s, ROSS's forward mode there {nearest:.6f} rad/s")
     assert nearest == pytest.approx(w, rel=5e-5)
+
+
+def test_a_speed_dependent_ross_bearing_outside_its_table_is_warned_of():
+    """Issue 18: from_ross takes a bearing whose coefficients depend on speed at one speed
+    (0 by default); outside the bearing's table ROSS extrapolates (a compressor's bearing to
+    a seventh of its stiffness), so mrsfd warns as ROSS's own analyses do; inside, it does
+    not, and the stiffness is ROSS's at that speed."""
+    from mrsfd.errors import MrsfdWarning
+
+    rs = _ross()
+    example = rs.rotor_example()
+    table = dict(frequency=[100.0, 300.0, 500.0], kxx=[1e6, 2e6, 3e6], kyy=[1e6, 2e6, 3e6], cxx=0)
+    bearings = [rs.BearingElement(n=n, tag=f"b{n}", **table) for n in (0, 6)]
+    rotor = rs.Rotor(example.shaft_elements, example.disk_elements, bearings)
+    with pytest.warns(MrsfdWarning) as record:
+        sh.ShaftRotor.from_ross(rotor)
+    messages = [str(w.message) for w in record if w.category is MrsfdWarning]
+    assert len(messages) == 2
+    assert re.search(r"b0 at node 0.*speed_rad_s = 0 rad/s.*100 to 500", messages[0])
+    assert "b6 at node 6" in messages[1]
+    # The damper replaces b0; b6 stays, taken above its table.
+    with pytest.warns(MrsfdWarning, match="b6 at node 6.*600") as record:
+        mrsfd.Model.from_ross(rotor, dampers={0: mrsfd.Damper()}, speed_rad_s=600.0)
+    assert len([w for w in record if w.category is MrsfdWarning]) == 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MrsfdWarning)
+        inside = sh.ShaftRotor.from_ross(rotor, speed_rad_s=300.0)
+    shaft_only = example.K(0)[0, 0] - example.bearing_elements[0].K(0)[0, 0]
+    assert inside.matrices.k[0, 0] - shaft_only == pytest.approx(2e6, rel=1e-9)
