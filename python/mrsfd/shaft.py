@@ -469,13 +469,7 @@ def _ross_matrices(rotor: Any, speed_rad_s: float) -> tuple[np.ndarray, ...]:
     """ROSS's lateral DOFs in our order and sign (§14): per node ROSS has (x, y, z, α, β, θ)
     (ROSS 2; (x, y, α, β) in ROSS 1) with the shaft along its z; its (x, y, α, β) are our
     (y, z, θ_y, θ_z) as they stand. The axial and torsional DOFs must be uncoupled."""
-    per_node, nodes = int(rotor.number_dof), len(rotor.nodes)
-    if int(rotor.ndof) != per_node * nodes or per_node not in (4, 6):
-        raise _invalid(
-            "rotor",
-            f"{rotor.ndof} DOFs on {nodes} nodes",
-            f"{per_node} DOFs per shaft node and no extra (n_link) nodes",
-        )
+    per_node, nodes = _check_ross_layout(rotor)
     lateral = (0, 1, 3, 4) if per_node == 6 else (0, 1, 2, 3)
     keep = [per_node * n + d for n in range(nodes) for d in lateral]
     rest = [i for i in range(per_node * nodes) if i not in set(keep)]
@@ -490,6 +484,24 @@ def _ross_matrices(rotor: Any, speed_rad_s: float) -> tuple[np.ndarray, ...]:
                 "a rotor whose lateral motion is uncoupled from its axial and torsional motion",
             )
     return tuple(a[np.ix_(keep, keep)] for a in full.values())
+
+
+def _check_ross_layout(rotor: Any) -> tuple[int, int]:
+    """(DOFs per node, nodes) of a ROSS rotor of one shaft whose DOFs are its nodes';
+    a CoAxialRotor, a MultiRotor or link nodes (n_link) are refused by name."""
+    try:
+        per_node, nodes, ndof = int(rotor.number_dof), len(rotor.nodes), int(rotor.ndof)
+    except (AttributeError, TypeError):
+        raise _invalid("rotor", type(rotor).__name__, "a ross.Rotor") from None
+    several = {"CoAxialRotor", "MultiRotor"} & {k.__name__ for k in type(rotor).__mro__}
+    if several or ndof != per_node * nodes or per_node not in (4, 6):
+        raise _invalid(
+            "rotor",
+            f"a ROSS {type(rotor).__name__} of {ndof} DOFs on {nodes} nodes",
+            f"one shaft of {per_node} DOFs per node, no extra (n_link) nodes "
+            "(not a CoAxialRotor or MultiRotor)",
+        )
+    return per_node, nodes
 
 
 def _ross_assembled(rotor: Any, speed_rad_s: float) -> dict[str, np.ndarray]:

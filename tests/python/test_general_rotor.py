@@ -479,3 +479,25 @@ def test_a_speed_dependent_ross_bearing_outside_its_table_is_warned_of():
         inside = sh.ShaftRotor.from_ross(rotor, speed_rad_s=300.0)
     shaft_only = example.K(0)[0, 0] - example.bearing_elements[0].K(0)[0, 0]
     assert inside.matrices.k[0, 0] - shaft_only == pytest.approx(2e6, rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("example", "kind"),
+    [("coaxrotor_example", "CoAxialRotor"), ("two_shaft_rotor_example", "MultiRotor")],
+)
+def test_a_ross_rotor_of_two_shafts_is_refused_by_name_on_both_paths(example, kind):
+    """Issue 18: Model.from_ross on ROSS's coaxial and two-shaft examples ended in ROSS's bare
+    "ValueError: 18 is not in list" while rebuilding them without the damper nodes' bearings."""
+    from mrsfd.errors import InvalidInputError
+
+    rs = _ross()
+    import ross.multi_rotor
+
+    rotor = getattr(rs, example, None) or getattr(ross.multi_rotor, example)
+    rotor = rotor()
+    node = int(rotor.bearing_elements[0].n)
+    expected = rf"invalid rotor: 'a ROSS {kind} of \d+ DOFs on \d+ nodes'.*one shaft"
+    with pytest.raises(InvalidInputError, match=expected):
+        sh.ShaftRotor.from_ross(rotor)
+    with pytest.raises(InvalidInputError, match=expected):
+        mrsfd.Model.from_ross(rotor, dampers={node: mrsfd.Damper()})

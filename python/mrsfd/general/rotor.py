@@ -34,6 +34,7 @@ from mrsfd.shaft import (
     ShaftRotor,
     Unbalance,
     UnbalanceResponse,
+    _check_ross_layout,
     _from_document,
     _ross_matrices,
     _toml_names,
@@ -291,6 +292,9 @@ class RotorModel:
             if d.node != n:
                 raise _invalid(f"dampers[{n}].node", d.node, f"{n}, its key")
             stations.append(d)
+        # Before ROSS rebuilds it: a CoAxialRotor or MultiRotor ended in ROSS's bare
+        # "ValueError: 18 is not in list" there.
+        _check_ross_layout(rotor)
         nodes = {d.node for d in stations}
         kept = [b for b in rotor.bearing_elements if int(b.n) not in nodes]
         rebuilt = ross.Rotor(
