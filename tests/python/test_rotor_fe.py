@@ -200,3 +200,56 @@ def test_campbell_and_speeds_validation():
         rotor.unbalance_response([10.0, -1.0])
     with pytest.raises(mrsfd.InvalidTypeError, match=r"discs\[0\]"):
         sh.ShaftRotor(elements=rotor.elements, discs=[{"node": 1}], bearings=rotor.bearings)
+
+
+def _cowper_hollow(nu: float, ratio: float) -> float:
+    """Cowper (1966), a hollow circle, m = d_i/d_o."""
+    m2 = ratio**2
+    s = (1 + m2) ** 2
+    return 6 * (1 + nu) * s / ((7 + 6 * nu) * s + (20 + 12 * nu) * m2)
+
+
+_HOLLOW = [(nu, ratio) for nu in (0.0, 0.3, 0.49) for ratio in (0.0, 0.3, 0.6, 0.9)]
+
+
+def _one_element(length, outer, inner, nu):
+    material = sh.Material(7810.0, 2.11e11, poisson_ratio=nu)
+    rotor = sh.FreeShaftRotor(elements=[sh.ShaftElement(length, outer, inner, material)])
+    return material, mrsfd._core.general_structure(rotor.to_dict())
+
+
+@pytest.mark.parametrize(("nu", "ratio"), _HOLLOW)
+def test_shear_factor_of_a_hollow_section_is_cowpers(nu, ratio):
+    """Issue 18: κ read back from the element's stiffness, K_yy = 12EI/(L³(1 + Φ)) with
+    Φ = 12EI/(κGAL²) (docs/theory/multi-dof.md §2–§3), against Cowper's hollow-circle formula
+    written here; a short thick element, so that Φ (about 1) carries κ to round-off."""
+    length, outer = 0.05, 0.1
+    inner = ratio * outer
+    material, matrices = _one_element(length, outer, inner, nu)
+    area = math.pi * (outer**2 - inner**2) / 4
+    ei = material.youngs_modulus_pa * math.pi * (outer**4 - inner**4) / 64
+    phi = 12 * ei / (length**3 * matrices["k"][0, 0]) - 1
+    kappa = 12 * ei / (phi * material.shear_modulus_pa * area * length**2)
+    assert kappa == pytest.approx(_cowper_hollow(nu, ratio), rel=1e-12)
+
+
+@pytest.mark.parametrize(("nu", "ratio"), [(0.3, 0.6), (0.49, 0.9), (0.0, 0.3)])
+def test_hollow_element_matrices_are_rosss(nu, ratio):
+    """A hollow Timoshenko element against ROSS's (shear, rotary inertia, gyroscopic; its
+    default Cowper κ): M, K, G of the lateral DOFs, ROSS's (x, y, α, β) being our
+    (y, z, θ_y, θ_z) (docs/theory/multi-dof.md §14)."""
+    try:
+        import ross as rs
+    except Exception as exc:  # pragma: no cover - ROSS is an optional extra
+        pytest.skip(f"ross is not importable: {exc}")
+    length, outer = 0.05, 0.1
+    _, ours = _one_element(length, outer, ratio * outer, nu)
+    steel = rs.Material(name=f"hollow_{nu}", rho=7810.0, E=2.11e11, Poisson=nu)
+    element = rs.ShaftElement(L=length, idl=ratio * outer, odl=outer, material=steel)
+    per_node = element.K().shape[0] // 2
+    lateral = [0, 1, 3, 4] if per_node == 6 else [0, 1, 2, 3]
+    keep = lateral + [per_node + d for d in lateral]
+    for name, theirs in (("m", element.M()), ("k", element.K()), ("g", element.G())):
+        theirs = np.asarray(theirs)[np.ix_(keep, keep)]
+        scale = np.abs(theirs).max()
+        np.testing.assert_allclose(ours[name], theirs, rtol=0, atol=1e-12 * scale, err_msg=name)
