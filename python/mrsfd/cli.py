@@ -867,7 +867,7 @@ def _add_reproduce_parser(commands: Any) -> None:
         metavar="DIR",
         default="mrsfd-report",
         help="output folder (mrsfd-report): new, empty or an earlier study's, whose files are "
-        "removed first",
+        "replaced once the new study is complete",
     )
     rep.add_argument(
         "--force",

@@ -619,7 +619,7 @@ def test_an_earlier_studys_files_and_only_they_are_removed(tmp_path):
     (outside / "x.png").write_text("keep", encoding="utf-8")
     (tmp_path / "escape.txt").write_text("keep", encoding="utf-8")
     _earlier_study(out, ["report.md", "figures/radial.svg", "tables/table2.csv"])
-    (out / "figures/.radial.svg.a1b2c3d4").write_text("half", encoding="utf-8")
+    (out / "figures/.radial.svg.a1b2c3d4.tmp").write_text("half", encoding="utf-8")
     out_manifest = json.loads((out / MANIFEST).read_text(encoding="utf-8"))
     out_manifest["files"] += ["../escape.txt", "link/x.png", str(outside / "x.png")]
     (out / MANIFEST).write_text(json.dumps(out_manifest), encoding="utf-8")
@@ -627,18 +627,27 @@ def test_an_earlier_studys_files_and_only_they_are_removed(tmp_path):
     clean = OutputFolder(out, ("png",), False)  # only the earlier study's files: taken
     (out / "link").symlink_to(outside, target_is_directory=True)
     (out / "tables/mine.csv").write_text("mine", encoding="utf-8")
+    (out / ".report.md.notes123").write_text("mine", encoding="utf-8")  # not a temporary
     with pytest.raises(FolderInUseError) as error:
         OutputFolder(out, ("png",), False)
-    assert error.value.others == ["link", "tables/mine.csv"]
+    assert error.value.others == [".report.md.notes123", "link", "tables/mine.csv"]
 
     forced = OutputFolder(out, ("png",), False, force=True)
-    forced.prepare()
+    forced.prepare()  # the temporary goes; the earlier files wait for the study to complete
+    assert not (out / "figures/.radial.svg.a1b2c3d4.tmp").exists()
+    assert (out / "report.md").read_text() == "report.md"
+    listed = json.loads((out / MANIFEST).read_text(encoding="utf-8"))["files"]
+    assert set(listed) == {"report.md", "figures/radial.svg", "tables/table2.csv"}
+    forced.write_text("report.md", "new")
+    forced.finish()
     assert _files(out) == {  # (rglob does not follow the link)
+        ".report.md.notes123": b"mine",
+        "report.md": b"new",
         "tables/mine.csv": b"mine",
         MANIFEST: (out / MANIFEST).read_bytes(),
     }
     assert not (out / "figures").exists()  # emptied, removed; tables/ keeps the user's file
-    assert json.loads((out / MANIFEST).read_text(encoding="utf-8"))["files"] == []
+    assert json.loads((out / MANIFEST).read_text(encoding="utf-8"))["files"] == ["report.md"]
     assert (outside / "x.png").read_text() == "keep" and (tmp_path / "escape.txt").exists()
     assert clean._earlier  # (built before the user's files: it had found only the study's)
 
@@ -657,3 +666,53 @@ def test_a_folder_without_a_study_manifest_is_not_an_earlier_study(tmp_path):
     OutputFolder(tmp_path / "new", ("png",), False).prepare()  # a new folder: made
     assert _files(tmp_path / "new").keys() == {MANIFEST}
     OutputFolder(tmp_path / "new", ("png",), False)  # and then an earlier study's
+
+
+def test_a_study_that_fails_removes_none_of_the_earlier_studys_files(tmp_path, monkeypatch):
+    """The earlier study's files go only once the new study is complete: a study that fails
+    (here its first step) leaves them, still listed, so the folder is taken again."""
+    out = tmp_path / "study"
+    _earlier_study(out, ["report.md", "figures/radial.svg", "tables/table2.csv"])
+    before = {k: v for k, v in _files(out).items() if k != MANIFEST}
+
+    def fails(*args, **kwargs):
+        raise mrsfd.SolverError("the first step failed")
+
+    monkeypatch.setattr(steps, "critical_speeds", fails)
+    with pytest.raises(mrsfd.SolverError, match="the first step failed"):
+        mrsfd.reproduce(out_dir=out, quick=True)
+    after = _files(out)
+    assert {k: after[k] for k in before} == before
+    OutputFolder(out, ("png",), False)  # still an earlier study's folder
+
+
+def test_a_folder_of_a_study_before_the_manifest_is_an_earlier_study(tmp_path):
+    """A folder that a version without ``manifest.json`` wrote: its ``results.json`` lists
+    the files (``software.mrsfd`` says who wrote it), so it is taken and its files replaced."""
+    out = tmp_path / "old"
+    (out / "figures").mkdir(parents=True)
+    (out / "report.md").write_text("old", encoding="utf-8")
+    (out / "figures/radial.png").write_bytes(b"old")
+    results = {"software": {"mrsfd": "0.1.0"}, "files": ["report.md", "figures/radial.png"]}
+    (out / "results.json").write_text(json.dumps(results), encoding="utf-8")
+    folder = OutputFolder(out, ("png",), False)
+    folder.prepare()
+    folder.write_text("report.md", "new")
+    folder.finish()
+    assert _files(out).keys() == {"report.md", MANIFEST}
+    (out / "results.json").write_text(json.dumps({"files": ["report.md"]}), encoding="utf-8")
+    (out / MANIFEST).unlink()
+    with pytest.raises(FolderInUseError):  # a results.json that no study wrote
+        OutputFolder(out, ("png",), False)
+
+
+def test_a_refusal_stops_looking_after_the_files_it_names(tmp_path):
+    out = tmp_path / "full"
+    for i in range(3):
+        sub = out / f"d{i}"
+        sub.mkdir(parents=True)
+        for j in range(50):
+            (sub / f"f{j:02d}").write_text("x", encoding="utf-8")
+    with pytest.raises(FolderInUseError, match=r"and more\)") as error:
+        OutputFolder(out, ("png",), False)
+    assert len(error.value.others) < 60  # one folder's worth at most, not all 150

@@ -300,8 +300,10 @@ def reproduce(
         the speed and the phase are the article's.
     out_dir
         The folder to write into: new, empty or an earlier study's, whose files (those its
-        ``manifest.json`` lists) are removed first; a folder with other files in it is refused
-        (``FolderInUseError``, an ``InvalidInputError``) before anything is computed.
+        ``manifest.json`` lists) that this study does not write again are removed once it is
+        complete (an interrupted or failed study removes none); a folder with other files in
+        it is refused (``FolderInUseError``, an ``InvalidInputError``) before anything is
+        computed.
     quick
         The coarse study: Table 2 for the configuration's phase only, 26 speeds in the
         frequency response instead of 101, an 11 × 11 map of R(T, ΔT) instead of 25 × 25.
@@ -363,6 +365,7 @@ def reproduce(
         report.write_report(study, out)
         study.wall_time_s = time.perf_counter() - started
         report.write_results(study, out)
+        out.finish()  # complete: the earlier study's files not written again go now
         emit(
             StudyEvent(
                 current.name, current.title, "finished", total, total, time.perf_counter() - t0

@@ -3,11 +3,14 @@ then ``os.replace``), so an interrupted study leaves whole files or none, and th
 the list of what it wrote.
 
 The list is ``manifest.json``, each file named in it before the file is made. A folder is
-taken only if it is new, empty, or an earlier study's (every file in it named by its manifest);
-an earlier study's files are removed before the new study writes (so no figure of another
-format or step is left beside the new report), and nothing else is touched. A folder holding
-other files is refused by name unless ``force``, which writes into it anyway (the earlier
-study's files still go; the others stay unless the study writes a file of the same name).
+taken only if it is new, empty, or an earlier study's (every file in it named by its manifest,
+or, for a folder of a version before the manifest, by its ``results.json``). The earlier
+study's files that the new one did not write again are removed when the new study is complete
+(so no figure of another format or step is left beside the new report); until then they stay
+listed, so a study that fails or is interrupted loses nothing and its folder is still taken
+next time. Nothing else is touched. A folder holding other files is refused by name unless
+``force``, which writes into it anyway (the others stay unless the study writes a file of the
+same name).
 """
 
 from __future__ import annotations
@@ -42,9 +45,12 @@ CSV_DIGITS = 12
 MANIFEST = "manifest.json"
 #: What the manifest says wrote it.
 _WRITER = "mrsfd reproduce"
-#: A temporary file of ``_atomic`` (tempfile.mkstemp's prefix ``.<name>.`` and 8 characters).
-_TEMPORARY = re.compile(r"^\.(?P<name>.+)\.[a-z0-9_]{8}$")
-#: How many of the other files a refusal names.
+#: A temporary file of ``_atomic``: tempfile.mkstemp's prefix ``.<name>.``, its 8 random
+#: characters and our suffix (a user's ``.report.md.notes123`` is not one).
+_TEMPORARY = re.compile(r"^\.(?P<name>.+)\.[a-z0-9_]{8}\.tmp$")
+_TEMPORARY_SUFFIX = ".tmp"
+#: How many of the other files a refusal names; the look for them stops after the next one
+#: (``--out ~`` must not walk a whole home folder to say it is in use).
 _NAMED = 5
 
 
@@ -66,15 +72,16 @@ class FolderInUseError(InvalidInputError):
 
     def reason(self) -> str:
         shown = ", ".join(self.others[:_NAMED])
-        more = f" and {len(self.others) - _NAMED} more" if len(self.others) > _NAMED else ""
+        more = " and more" if len(self.others) > _NAMED else ""
         return f"holds files that are not an earlier study's ({shown}{more})"
 
 
 class OutputFolder:
     """A folder that the study writes into; paths are relative to it, with forward slashes.
 
-    Built, it has only looked (a folder it may not take is refused here); ``prepare`` removes
-    an earlier study's files and makes the folder.
+    Built, it has only looked (a folder it may not take is refused here); ``prepare`` makes
+    the folder and its manifest, ``finish`` (the study complete) removes the earlier study's
+    files that were not written again.
     """
 
     def __init__(
@@ -102,16 +109,34 @@ class OutputFolder:
         #: Every file this study has made or is making (its manifest), relative to the root.
         self._listed: list[str] = []
         self._lock = threading.Lock()
-        #: An earlier study's files and temporaries, removed by ``prepare``.
-        self._earlier, others = _survey(self.root)
+        #: An earlier study's files, removed by ``finish``, and the temporaries a killed study
+        #: left, removed by ``prepare``.
+        self._earlier, self._temporaries, others = _survey(self.root, look=not force)
         if others and not force:
             raise FolderInUseError(self.root, others)
 
     def prepare(self) -> None:
-        """Remove the earlier study's files (and folders they leave empty), make the folder
-        and start this study's manifest."""
+        """Make the folder, remove the temporaries a killed study left and start this study's
+        manifest, which still lists the earlier study's files (they go in ``finish``)."""
+        self._remove(self._temporaries)
+        self._temporaries = []
+        self.root.mkdir(parents=True, exist_ok=True)
+        self._listed = [f for f in self._earlier if f != MANIFEST]
+        self._write_manifest()
+
+    def finish(self) -> None:
+        """The study is complete: remove the earlier study's files it did not write again
+        (and the folders they leave empty); the manifest lists this study's files only."""
+        with self._lock:
+            stale = [f for f in self._earlier if f not in self.files and f != MANIFEST]
+            self._remove(stale)
+            self._earlier = []
+            self._listed = [f for f in self._listed if f in self.files]
+            self._write_manifest()
+
+    def _remove(self, relatives: list[str]) -> None:
         emptied: set[Path] = set()
-        for relative in self._earlier:
+        for relative in relatives:
             path = self.root / relative
             try:
                 path.unlink()
@@ -123,9 +148,6 @@ class OutputFolder:
                 folder.rmdir()  # only if empty: another file in it stays, with its folder
             except OSError:
                 pass
-        self._earlier = []
-        self.root.mkdir(parents=True, exist_ok=True)
-        self._write_manifest()
 
     def exists(self, relative: str) -> bool:
         return (self.root / relative).is_file()
@@ -173,7 +195,9 @@ class OutputFolder:
         self._list(relative)  # before the file exists: a killed study's files are all listed
         target = self.root / relative
         target.parent.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
+        handle, temporary = tempfile.mkstemp(
+            dir=target.parent, prefix=f".{target.name}.", suffix=_TEMPORARY_SUFFIX
+        )
         try:
             os.fchmod(handle, 0o644)  # mkstemp's 0600 would keep the report from other users
             with os.fdopen(handle, "wb") as f:
@@ -199,7 +223,9 @@ class OutputFolder:
 
         data = {"written_by": _WRITER, "version": __version__, "files": self._listed}
         text = json.dumps(data, indent=1, ensure_ascii=False) + "\n"
-        handle, temporary = tempfile.mkstemp(dir=self.root, prefix=f".{MANIFEST}.")
+        handle, temporary = tempfile.mkstemp(
+            dir=self.root, prefix=f".{MANIFEST}.", suffix=_TEMPORARY_SUFFIX
+        )
         try:
             os.fchmod(handle, 0o644)
             with os.fdopen(handle, "w", encoding="utf-8") as f:
@@ -213,39 +239,74 @@ class OutputFolder:
             raise
 
 
-def _survey(root: Path) -> tuple[list[str], list[str]]:
-    """What ``root`` holds: (an earlier study's files and temporaries, every other file), both
-    relative to it. A file counts as the earlier study's only if its manifest names it and it
-    is reached from the folder without ``..`` or a link; links are never followed."""
+def _survey(root: Path, *, look: bool) -> tuple[list[str], list[str], list[str]]:
+    """What ``root`` holds, relative to it: (an earlier study's files, the temporaries a killed
+    study left beside them, other files). A file counts as the earlier study's only if its
+    manifest names it and it is reached from the folder without ``..`` or a link; links are
+    never followed. The others are looked for only if ``look``, and only until one more than a
+    refusal names is found."""
     if not root.is_dir():
-        return [], []  # missing (made later) or not a folder (mkdir names the error)
+        return [], [], []  # missing (made later) or not a folder (mkdir names the error)
     named = _manifest_files(root)
-    listed = set() if named is None else {f for f in named if _inside(root, f)} | {MANIFEST}
-    earlier, others = [], []
-    for folder, dirs, names in os.walk(root):
-        base = Path(folder)
-        links = sorted(d for d in dirs if (base / d).is_symlink())
-        dirs[:] = sorted(d for d in dirs if d not in links)
-        for name in sorted(names) + links:
-            relative = (base / name).relative_to(root).as_posix()
-            temporary = _TEMPORARY.match(name)
-            of = (
-                (PurePosixPath(relative).parent / temporary["name"]).as_posix() if temporary else ""
-            )
-            (earlier if relative in listed or of in listed else others).append(relative)
-    return sorted(earlier), sorted(others)
+    listed = set() if named is None else {f for f in named if _inside(root, f)}
+    if named is not None and (root / MANIFEST).is_file():
+        listed.add(MANIFEST)
+    earlier = sorted(f for f in listed if _a_file(root / f))
+    temporaries = []
+    for folder in sorted({PurePosixPath(f).parent for f in listed} | {PurePosixPath(".")}):
+        try:
+            entries = sorted(os.scandir(root / folder), key=lambda e: e.name)
+        except OSError:
+            continue
+        for entry in entries:
+            temporary = _TEMPORARY.match(entry.name)
+            if temporary and (folder / temporary["name"]).as_posix() in listed | {MANIFEST}:
+                temporaries.append((folder / entry.name).as_posix())
+    others: list[str] = []
+    if look:
+        known = set(earlier) | set(temporaries)
+        for folder, dirs, names in os.walk(root):
+            base = Path(folder)
+            links = sorted(d for d in dirs if (base / d).is_symlink())
+            dirs[:] = sorted(d for d in dirs if d not in links)
+            for name in sorted(names) + links:
+                relative = (base / name).relative_to(root).as_posix()
+                if relative not in known:
+                    others.append(relative)
+            if len(others) > _NAMED:
+                break
+    return earlier, temporaries, sorted(others)
 
 
 def _manifest_files(root: Path) -> list[str] | None:
-    """The files the study in ``root`` listed, or None if no study's manifest is there."""
+    """The files the study in ``root`` listed, or None if no study's list is there: its
+    manifest, or the ``files`` of the ``results.json`` that a study wrote before there was a
+    manifest (with the results file itself)."""
+    data = _read_json(root / MANIFEST)
+    if isinstance(data, dict) and data.get("written_by") == _WRITER:
+        files = data.get("files")
+        return [f for f in files if isinstance(f, str)] if isinstance(files, list) else None
+    if data is not None or (root / MANIFEST).exists():
+        return None  # somebody else's manifest.json: nothing here is ours
+    results = _read_json(root / "results.json")
+    software = results.get("software") if isinstance(results, dict) else None
+    files = results.get("files") if isinstance(results, dict) else None
+    if isinstance(software, dict) and "mrsfd" in software and isinstance(files, list):
+        return [f for f in files if isinstance(f, str)] + ["results.json"]
+    return None
+
+
+def _a_file(path: Path) -> bool:
+    """Whether ``path`` is there and not a folder (a link is a file here: unlinked, not
+    followed)."""
+    return path.is_symlink() or path.is_file()
+
+
+def _read_json(path: Path) -> Any:
     try:
-        data = json.loads((root / MANIFEST).read_text(encoding="utf-8"))
+        return json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    if not isinstance(data, dict) or data.get("written_by") != _WRITER:
-        return None
-    files = data.get("files")
-    return [f for f in files if isinstance(f, str)] if isinstance(files, list) else None
 
 
 def _inside(root: Path, relative: str) -> bool:
