@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
+import sys
 from collections.abc import Callable, Iterator
 
 # Plots render off-screen, in every process the tests start.
@@ -57,12 +58,15 @@ def _sigint_raises_keyboard_interrupt():
         signal.signal(signal.SIGINT, previous)
 
 
-def _default_sigint() -> None:  # in the child, between fork and exec
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
-def _ignore_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+#: Starts the command with SIGINT ignored, as ``nohup ... &`` would: a shim that sets the
+#: disposition and execs (no ``preexec_fn``: Python code between fork and exec can deadlock in
+#: a process with threads, and rayon's and Dask's are running here).
+_IGNORING_SIGINT = [
+    sys.executable,
+    "-c",
+    "import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_IGN); "
+    "os.execvp(sys.argv[1], sys.argv[1:])",
+]
 
 
 @pytest.fixture
@@ -82,8 +86,12 @@ def sigint_child() -> Iterator[Callable[..., subprocess.Popen]]:
         env.pop("MRSFD_TRACEBACK", None)
         options = {"stdout": subprocess.PIPE, "stderr": subprocess.PIPE, "text": True, "env": env}
         options.update(popen_kwargs)
-        disposition = _ignore_sigint if ignore_sigint else _default_sigint
-        child = subprocess.Popen(args, preexec_fn=disposition, process_group=0, **options)
+        # A caught signal is reset to its default by exec, and the session fixture above makes
+        # SIGINT caught here whatever the suite inherited: the child starts with the default.
+        assert signal.getsignal(signal.SIGINT) not in (signal.SIG_IGN, None)
+        if ignore_sigint:
+            args = [*_IGNORING_SIGINT, *args]
+        child = subprocess.Popen(args, process_group=0, **options)
         children.append(child)
         return child
 

@@ -251,11 +251,19 @@ def test_a_script_catches_interrupted_as_keyboard_interrupt_with_the_finished_po
     assert 0 < result["ok"] < 4000
 
 
+def test_under_pythoninspect_the_hook_leaves_the_exit_to_python(sigint_child):
+    """Under PYTHONINSPECT Python ignores a SystemExit from the hook ("Error in
+    sys.excepthook"), so the hook leaves it be: the traceback alone, Python's own status."""
+    code = "import mrsfd; raise mrsfd.Interrupted('stopped')"
+    env = {**os.environ, "PYTHONINSPECT": "1"}
+    process = sigint_child([sys.executable, "-c", code], stdin=subprocess.PIPE, env=env)
+    out, err = process.communicate("", timeout=60)
+    assert "Interrupted: stopped" in err and "Error in sys.excepthook" not in err, err
+
+
 def test_the_interactive_interpreter_goes_on_after_an_uncaught_interrupted(sigint_child):
-    process = sigint_child(
-        [sys.executable, "-i", "-c", "import mrsfd; raise mrsfd.Interrupted('stopped')"],
-        stdin=subprocess.PIPE,
-    )
+    code = "import mrsfd; raise mrsfd.Interrupted('stopped')"
+    process = sigint_child([sys.executable, "-i", "-c", code], stdin=subprocess.PIPE)
     out, err = process.communicate("print('still here')\n", timeout=60)
     assert "still here" in out and "Interrupted: stopped" in err
     assert process.returncode == 0
