@@ -175,6 +175,15 @@ def test_a_long_factor_is_checked_at_once(monkeypatch):
     assert Design.build({"simulation.arc_points": np.arange(20, 220)}).values[-1] == (219,)
 
 
+def test_an_array_factor_is_one_dimensional_and_a_whole_number_never_wraps():
+    """A 2-D array is refused by name (it was flattened without a word), and a whole-number
+    parameter beyond int64 keeps its value (np.int64 wrapped 1e19 to a negative count)."""
+    with pytest.raises(mrsfd.InvalidInputError, match=r"shape \(2, 2\).*one-dimensional"):
+        Design.build({"T": np.array([[10.4, 10.5], [10.6, 10.7]])})
+    big = Design.build({"simulation.max_steps": np.array([1e19, 2e6])})
+    assert big.values[0] == (10**19,) and big.values[1] == (2_000_000,)
+
+
 def test_the_bar_shows_from_the_start(tmp_path):
     """On a terminal the bar is up while a design of 10⁶ points is checked and prepared
     (seconds), before its first chunk."""

@@ -83,8 +83,13 @@ def parse_factor(name: str, spec: Any, base: Config) -> Factor:
                 f"invalid parameter {p.described()}: {len(spec)} values, more than a sweep "
                 f"takes (at most {MAX_POINTS} points)"
             )
+        if isinstance(spec, np.ndarray) and spec.ndim != 1:
+            raise InvalidInputError(
+                f"invalid parameter {p.described()}: an array of shape {spec.shape} (allowed: "
+                f"a one-dimensional sequence of values)"
+            )
         if isinstance(spec, np.ndarray) and spec.dtype.kind in "iuf" and p.kind is not str:
-            return Factor(p, values=_numbers(p, spec.astype(float).ravel(), spec))
+            return Factor(p, values=_numbers(p, spec.astype(float), spec))
         values = [_value(p, v, spec) for v in spec]
         if not values:
             raise InvalidInputError(f"invalid parameter {p.described()}: no values")
@@ -171,7 +176,7 @@ def _numbers(p: Parameter, values: np.ndarray, spec: Any) -> tuple[Any, ...]:
     if bad.any():
         return (_value(p, values[np.argmax(bad)].item(), spec),)  # its message (raises)
     if p.kind is int:
-        return tuple(int(v) for v in np.round(values).astype(np.int64).tolist())
+        return tuple(int(v) for v in values.tolist())  # whole floats: exact, never wrapped
     return tuple(values.tolist())
 
 

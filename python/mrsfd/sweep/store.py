@@ -25,6 +25,7 @@ import json
 import os
 import re
 import secrets
+import stat
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -279,9 +280,15 @@ def _publish(temporary: Path, target: Path, replace: bool) -> bool:
 
 def _remove_if_stale(path: Path) -> None:
     try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0))
-    except OSError:  # a link (ELOOP) or something else unreadable: not a write of ours
+        mode = path.lstat().st_mode
+    except FileNotFoundError:
+        return
+    if not stat.S_ISREG(mode):  # a link or anything else planted: never a write of ours
         path.unlink()
+        return
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0))
+    except OSError:  # a regular file we cannot open now (EMFILE, EACCES): perhaps live, kept
         return
     try:
         if fcntl is None:  # pragma: no cover
