@@ -9,6 +9,10 @@ the settled orbit, a step budget), so the suite costs seconds. ``make test`` run
 ``MRSFD_FUZZ_EXAMPLES`` examples per property (default 100); for a long run::
 
     MRSFD_FUZZ_EXAMPLES=2000 python -m pytest -q tests/python/test_fuzz.py
+
+The examples are the same on every run (``derandomize``: a seed from each test's own code), so
+CI cannot fail by the draw of the day on the share floors of ``at_least``; set
+``MRSFD_FUZZ_RANDOM=1`` to explore fresh examples (a long run, say).
 """
 
 from __future__ import annotations
@@ -29,8 +33,10 @@ from hypothesis import strategies as st
 from mrsfd.cli import main
 
 EXAMPLES = int(os.environ.get("MRSFD_FUZZ_EXAMPLES", "100"))
+RANDOM = bool(os.environ.get("MRSFD_FUZZ_RANDOM"))
 fuzz = settings(
     max_examples=EXAMPLES,
+    derandomize=not RANDOM,
     deadline=None,
     database=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
@@ -376,15 +382,28 @@ arrays = weighted(
 )
 
 
+#: Start and duration arrays of one length three times in four (independent draws of two
+#: lengths from 0–4 seldom match, and a batch of mismatched arrays is always an error: the
+#: result branch ran on 14 % of examples), anything else otherwise.
+batch_arrays = weighted(
+    (3, st.integers(1, 4).flatmap(lambda n: st.tuples(*[_times(n)] * 2))),
+    (1, st.tuples(arrays, arrays)),
+)
+
+
+def _times(n: int) -> st.SearchStrategy:
+    return st.lists(st.floats(10.1, 10.35), min_size=n, max_size=n)
+
+
 @at_least(result=0.15)
 @fuzz
 @given(
-    start=arrays,
-    duration=arrays,
+    arrays=batch_arrays,
     psi=mostly(st.floats(0.0, 360.0)),
     run_to_end=mostly(st.booleans()),
 )
-def test_a_batch_returns_a_status_per_point_or_a_documented_error(start, duration, psi, run_to_end):
+def test_a_batch_returns_a_status_per_point_or_a_documented_error(arrays, psi, run_to_end):
+    start, duration = arrays
     options = mrsfd.SimulationOptions(t_end_s=10.35, window_s=(10.2, 10.35), record=False)
 
     def run():
