@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_CURRENTS_A",
+    "MAX_CURRENTS",
     "MAX_SPEEDS",
     "FoldTrace",
     "FrequencyResponse",
@@ -45,6 +46,9 @@ DEFAULT_CURRENTS_A: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0)
 #: about 17 ms of CPU per speed and current (up and down) on the article's rotor: 100 000
 #: speeds of the five default currents are over two hours; 10⁹ was a MemoryError (issue 18).
 MAX_SPEEDS = 100_000
+#: The most currents a response takes: each is a curve of settled orbits at every speed (a
+#: thousand curves is more than a figure or a schedule design reads; range(10⁹) was hours).
+MAX_CURRENTS = 1_000
 
 
 def default_speeds(n: int = 101) -> np.ndarray:
@@ -312,7 +316,8 @@ def frequency_response(
     """
     model = Model() if model is None else model
     _of_type("model", model, Model)
-    _check_speed_count(speeds)
+    _check_count("speeds", speeds, MAX_SPEEDS)
+    _check_count("currents", currents, MAX_CURRENTS)
     # Types and shapes here, by the argument's name; each entry's range is the core's to check
     # (its messages name the entry: currents_a[i], speeds_rad_s[i]).
     currents_a = _sequence("currents", currents, "a sequence of constant currents in A")
@@ -359,17 +364,17 @@ def frequency_response(
     return _assemble(raw, currents_a, grid, critical, started)
 
 
-def _check_speed_count(speeds: object) -> None:
-    """More than ``MAX_SPEEDS`` speeds refused by name, before any conversion or work."""
-    size = getattr(speeds, "size", None)  # an array's entries, whatever its shape
+def _check_count(argument: str, values: object, limit: int) -> None:
+    """More than ``limit`` speeds or currents refused by name, before any conversion or work."""
+    size = getattr(values, "size", None)  # an array's entries, whatever its shape
     try:
-        count = int(size) if isinstance(size, (int, np.integer)) else len(speeds)  # type: ignore[arg-type]
+        count = int(size) if isinstance(size, (int, np.integer)) else len(values)  # type: ignore[arg-type]
     except TypeError:  # no length: the conversion names what it takes
         return
-    if count > MAX_SPEEDS:
+    if count > limit:
         raise InvalidInputError(
-            f"invalid speeds: {count} speeds (allowed: at most {MAX_SPEEDS}; each is a settled "
-            "orbit per current and direction)"
+            f"invalid {argument}: {count} {argument} (allowed: at most {limit}; each speed is "
+            "a settled orbit per current and direction)"
         )
 
 

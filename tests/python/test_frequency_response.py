@@ -278,6 +278,11 @@ def test_a_speed_list_beyond_the_limit_is_refused_by_name_before_any_work():
     ):
         assert main(argv) == 2
     assert time.perf_counter() - started < 5.0  # nothing allocated, nothing run
+    from mrsfd.response import MAX_CURRENTS
+
+    with pytest.raises(mrsfd.InvalidInputError, match=r"invalid currents: 1000000000 currents"):
+        mrsfd.frequency_response(currents=range(10**9), speeds=[200.0])
+    assert MAX_CURRENTS == 1_000
     # At the limit the list is taken (checked by the core entry by entry, not refused here).
     with pytest.raises(mrsfd.InvalidInputError, match=r"speeds_rad_s\[1\]"):
         mrsfd.frequency_response(currents=(0.0,), speeds=[150.0] * MAX_SPEEDS)
