@@ -494,14 +494,6 @@ def _raise_unwritten(failed: Sequence[str]) -> None:
         raise OutputError("; ".join(failed) + " (the result is printed above)")
 
 
-def _write(path: str, what: str, write: Callable[[], object]) -> None:
-    try:
-        write()
-    except OSError as exc:
-        reason = exc.strerror or str(exc)
-        raise OutputError(f"cannot write {what} to {path}: {reason}") from None
-
-
 def _write_plot(result: SimulationResult, path: str, fmt: str = "png") -> None:
     try:
         from matplotlib.figure import Figure
@@ -1462,17 +1454,17 @@ def _human_sweep_summary(s: dict[str, Any]) -> str:
 
 
 def _landscape(args: argparse.Namespace) -> None:
+    from mrsfd.outputs import image_format, image_suffixes
     from mrsfd.sweep import plot_landscape, read_sweep
     from mrsfd.sweep.landscape import landscape_table
 
+    _check_outputs(("--plot", args.plot, image_suffixes))
     rows = read_sweep(args.sweep)
     worst = args.worst_case or ()
     table, xc, yc, panels, _ = landscape_table(rows, x=args.x, y=args.y, worst_case=worst)
     fig = plot_landscape(rows, x=args.x, y=args.y, worst_case=worst, path=args.path)
-    try:
-        _write(args.plot, "the landscape", lambda: fig.savefig(args.plot, dpi=150))
-    except ValueError as exc:  # matplotlib: an unknown image format
-        raise UsageError(f"--plot {args.plot}: {exc}") from None
+    fmt = image_format(args.plot)
+    failed = _write_outputs([("--plot", args.plot, lambda f: fig.savefig(f, dpi=150, format=fmt))])
     um = _micro() + "m"
     finite = table[table["R_um"].notna()]
     what = f"{len(rows)} points" + (f", worst case over {', '.join(worst)}" if worst else "")
@@ -1486,6 +1478,7 @@ def _landscape(args: argparse.Namespace) -> None:
     else:
         line += "); no successful run"
     print(line)
+    _raise_unwritten(failed)
 
 
 # design

@@ -15,6 +15,7 @@ import mrsfd.design
 import mrsfd.general
 import mrsfd.response
 import mrsfd.shaft as sh
+import mrsfd.sweep
 import pytest
 from mrsfd import outputs
 from mrsfd.cli import main
@@ -64,6 +65,7 @@ COMPUTE = {
     "rotor simulate": (mrsfd.general, "simulate_rotor"),
     "rotor response": (mrsfd.general, "steady_response_rotor"),
     "rotor sweep": (mrsfd.general, "sweep_rotor"),
+    "landscape": (mrsfd.sweep, "read_sweep"),
 }
 
 
@@ -75,6 +77,8 @@ def _argv(command: str, flag: str, path: str, rotor_toml: Path) -> list[str]:
         return ["rotor", "simulate", str(rotor_toml), flag, path]
     if command == "rotor response":
         return ["rotor", "response", str(rotor_toml), "--speeds", "180:240:2", flag, path]
+    if command == "landscape":
+        return ["landscape", "study.parquet", flag, path]
     if command == "rotor sweep":
         return ["rotor", "sweep", str(rotor_toml), "--param", "T=10.4,10.5", flag, path]
     return [command, flag, path]
@@ -90,6 +94,7 @@ OUTPUTS = [
     ("rotor simulate", "--plot", ".png"),
     ("rotor response", "--csv", ".csv"),
     ("rotor sweep", "--out", ".parquet"),
+    ("landscape", "--plot", ".png"),
 ]
 
 
