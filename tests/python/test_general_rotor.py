@@ -29,6 +29,7 @@ from mrsfd.general import (
     loads_rotor_model,
     optimize_rotor,
     simulate_rotor,
+    steady_response_rotor,
 )
 from mrsfd.schedules import ConstantCurrent, CosineRamp, LinearCurrentRamp
 
@@ -501,3 +502,46 @@ def test_a_ross_rotor_of_two_shafts_is_refused_by_name_on_both_paths(example, ki
         sh.ShaftRotor.from_ross(rotor)
     with pytest.raises(InvalidInputError, match=expected):
         mrsfd.Model.from_ross(rotor, dampers={node: mrsfd.Damper()})
+
+
+# The named failures of the general rotor (issue 18 item 7). A settled orbit the flows cannot
+# resolve: rtol 1e-12 with the default atol_m (the flows of the period map 100× tighter
+# still); measured: Newton stalls at 150 rad/s (residual 2.9e-9, scaled), 160 and 200 settle.
+_UNSETTLEABLE = RotorRunOptions(t_end_s=1.4, rtol=1e-12, record=False)
+
+
+def test_a_settled_start_during_an_acceleration_is_refused_by_name(rotor):
+    with pytest.raises(mrsfd.InvalidInputError, match=r"options\.initial.*start earlier, or"):
+        simulate_rotor(
+            rotor,
+            speed=SPEED,
+            current=ConstantCurrent(1.0),
+            options=OPTIONS.replace(start_time_s=0.6, record=False),
+        )
+
+
+def test_a_periodic_orbit_that_is_not_found_is_a_named_solver_error(rotor):
+    with pytest.raises(mrsfd.SolverError, match=r"periodic orbit at 150 rad/s.*initial"):
+        simulate_rotor(rotor, speed=SPEED, current=ConstantCurrent(1.0), options=_UNSETTLEABLE)
+
+
+def test_a_speed_that_does_not_settle_is_its_row_and_rest_is_followable(rotor):
+    """The failing speed's row says why and what to try; the advice, initial = "rest",
+    is taken by steady_response_rotor (issue 18 item 4: it was dropped) and gives the last
+    period of a run from rest. At 0 A, after 10 s of ringing down, that is the settled orbit
+    (measured: 1.1e-6 relative; at 1 A the yield stress holds the journals wherever they
+    stop, an orbit of its own)."""
+    table = steady_response_rotor(rotor, [150.0, 200.0], options=_UNSETTLEABLE)
+    failed = table["status"][0]
+    assert failed.startswith("SolverError: periodic orbit at 150 rad/s did not converge")
+    assert 'Try initial = "rest"' in failed
+    assert np.isnan(table.R_um[0])
+    assert table["status"][1] == "ok"  # the other speed is kept
+    off = ConstantCurrent(0.0)
+    options = RotorRunOptions(t_end_s=10.0, record=False)
+    settled = steady_response_rotor(rotor, [150.0], off, options=options)
+    rest = steady_response_rotor(rotor, [150.0], off, options=options.replace(initial="rest"))
+    print(f"R at 150 rad/s: settled {settled.R_um[0]:.6f} μm, from rest {rest.R_um[0]:.6f} μm")
+    assert rest["status"][0] == "ok"
+    assert rest.R_um[0] != settled.R_um[0]
+    assert rest.R_um[0] == pytest.approx(settled.R_um[0], rel=1e-5)

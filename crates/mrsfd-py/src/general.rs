@@ -8,7 +8,7 @@ use crate::errors::{boundary, exceptions, invalid, raise, to_py, INVALID, NAMES}
 use crate::interrupt::{cancel_of, interrupted, interruptible, one_run, CancelToken};
 use crate::rotor::{real_array, structure_from};
 use mrsfd_core::general::{
-    run_up, run_up_batch, steady_response, AssembledRotor, DamperStation, GeneralCase,
+    run_up, run_up_batch, steady_response_from, AssembledRotor, DamperStation, GeneralCase,
     GeneralInitial, GeneralRun, RotorOnDampers, RunUpOptions, Station,
 };
 use mrsfd_core::rotor::{check_support, Matrices};
@@ -540,7 +540,9 @@ pub fn general_steady_response<'py>(
             }
         }
         let run = interruptible(py, &o.cancel, || {
-            steady_response(&a.rotor, &speeds_rad_s, &c, &o)
+            // initial = "rest": the advice of a settling that fails (issue 18).
+            let from_rest = matches!(o.initial, GeneralInitial::Rest);
+            steady_response_from(&a.rotor, &speeds_rad_s, &c, &o, from_rest)
         })?;
         let out = PyList::empty(py);
         let mut cancelled = 0;

@@ -36,7 +36,10 @@ def steady_response_rotor(
     """One row per speed: ``speed_rad_s``, ``R_um`` (the largest over the output nodes),
     ``R_<node>_um`` per output node, ``min_film_<node>_um`` per damper node, ``status``
     ("ok" or the error). ``current`` (default 1 A) is held at its value at
-    ``options.start_time_s`` (default 0 s). Ctrl-C (or ``cancel``) raises
+    ``options.start_time_s`` (default 0 s). ``options.initial`` "settled" (the default) is
+    the settled orbit (§16.7); "rest", the advice of a settling that fails, is the last
+    period of a run from rest at the speed up to ``options.t_end_s`` (not checked to
+    repeat: give the structure time to ring down). Ctrl-C (or ``cancel``) raises
     ``mrsfd.Interrupted`` whose ``partial`` is the table of the speeds that finished."""
     _of_type("rotor", rotor, RotorModel)
     current = ConstantCurrent(1.0) if current is None else current
@@ -46,7 +49,6 @@ def steady_response_rotor(
     speeds = _as_floats("speeds_rad_s", list(np.atleast_1d(speeds_rad_s)))
     held = options.replace(start_time_s=options.start_time_s or 0.0, record=False)
     core_options = held.to_core(rotor, ConstantSpeed(speeds[0] if speeds else 1.0))
-    core_options.pop("initial", None)
     try:
         raw = _core.general_steady_response(
             rotor.to_dict(), list(speeds), current.to_dict(), core_options, cancel

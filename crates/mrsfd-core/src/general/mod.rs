@@ -25,7 +25,7 @@ pub mod stations;
 pub use batch::{run_up_batch, GeneralCase};
 pub use equations::Equations;
 pub use model::{GeneralDamper, GeneralRotor, RotorUnbalance, Station};
-pub use response::{steady_response, SteadyOrbit};
+pub use response::{steady_response, steady_response_from, SteadyOrbit};
 pub use run::{
     run_up, GeneralHistory, GeneralInitial, GeneralRun, RunStats, RunUpOptions, Settling,
 };

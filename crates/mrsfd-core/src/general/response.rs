@@ -5,7 +5,7 @@
 use super::model::GeneralRotor;
 use super::run::{run_up, GeneralInitial, RunUpOptions};
 use crate::error::{within, Result};
-use crate::schedule::{CurrentSchedule, SpeedSchedule};
+use crate::schedule::{piece_index, CurrentSchedule, SpeedSchedule};
 use crate::simulate::Extremum;
 use rayon::prelude::*;
 
@@ -22,11 +22,25 @@ pub struct SteadyOrbit {
 /// The settled orbit at every speed of `speeds_rad_s` (in parallel), under `current` (held at
 /// its value at `options.start_time_s` for dampers without their own), as the speed's own
 /// result: one speed that does not settle does not lose the others.
+/// (`options.initial` is not read: see `steady_response_from`.)
 pub fn steady_response(
     rotor: &GeneralRotor,
     speeds_rad_s: &[f64],
     current: &CurrentSchedule,
     options: &RunUpOptions,
+) -> Vec<Result<SteadyOrbit>> {
+    steady_response_from(rotor, speeds_rad_s, current, options, false)
+}
+
+/// `steady_response`, or with `from_rest` the last period of a run from rest at each speed
+/// up to `options.t_end_s` (the currents held at their values at the start; not checked to
+/// repeat): the way round a settling that fails, whose error says "Try initial = rest".
+pub fn steady_response_from(
+    rotor: &GeneralRotor,
+    speeds_rad_s: &[f64],
+    current: &CurrentSchedule,
+    options: &RunUpOptions,
+    from_rest: bool,
 ) -> Vec<Result<SteadyOrbit>> {
     speeds_rad_s
         .par_iter()
@@ -42,12 +56,51 @@ pub fn steady_response(
             let speed = SpeedSchedule::Constant { speed_rad_s };
             let period = 2.0 * std::f64::consts::PI / speed_rad_s.abs();
             let start = options.start_time_s;
+            // "rest": the flow from rest at the speed until one period before t_end_s, then
+            // that last period (no check that it repeats: the way round a settling that
+            // Newton cannot finish). Otherwise the settled orbit's period (§16.7).
+            let (initial, start, held) = match from_rest {
+                true if options.t_end_s - period > start => {
+                    // Every current held at its value at the start, as the settled start does.
+                    let mut held = rotor.clone();
+                    for d in &mut held.dampers {
+                        let pieces = d
+                            .current
+                            .as_ref()
+                            .unwrap_or(current)
+                            .compile(&speed.pieces(), d.fluid.coil_time_constant_s);
+                        d.current = Some(CurrentSchedule::Constant {
+                            current_a: pieces[piece_index(&pieces, |p| p.start, start)].at(start),
+                        });
+                    }
+                    let ring = run_up(
+                        &held,
+                        &speed,
+                        current,
+                        &RunUpOptions {
+                            initial: GeneralInitial::Rest,
+                            t_end_s: options.t_end_s - period,
+                            window_s: None,
+                            record: false,
+                            ..options.clone()
+                        },
+                    )?;
+                    (
+                        GeneralInitial::State(ring.final_state),
+                        options.t_end_s - period,
+                        Some(held),
+                    )
+                }
+                true => (GeneralInitial::Rest, start, None),
+                false => (GeneralInitial::Settled, start, None),
+            };
             let run = run_up(
-                rotor,
+                held.as_ref().unwrap_or(rotor),
                 &speed,
                 current,
                 &RunUpOptions {
-                    initial: GeneralInitial::Settled,
+                    initial,
+                    start_time_s: start,
                     t_end_s: start + period,
                     window_s: None,
                     record: false,
