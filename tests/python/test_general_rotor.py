@@ -545,3 +545,19 @@ def test_a_speed_that_does_not_settle_is_its_row_and_rest_is_followable(rotor):
     assert rest["status"][0] == "ok"
     assert rest.R_um[0] != settled.R_um[0]
     assert rest.R_um[0] == pytest.approx(settled.R_um[0], rel=1e-5)
+
+
+def test_model_from_ross_takes_the_structural_damping():
+    """Issue 18 item 6: Model.from_ross had no keyword for β of RotorModel's β K."""
+    rs = _ross()
+    beta = 2e-5
+    kwargs = {"dampers": {0: mrsfd.Damper(), 6: mrsfd.Damper()}, "modes": 4}
+    plain = mrsfd.Model.from_ross(rs.rotor_example(), **kwargs)
+    damped = mrsfd.Model.from_ross(
+        rs.rotor_example(), stiffness_proportional_damping_s=beta, **kwargs
+    )
+    assert damped.stiffness_proportional_damping_s == beta
+    assert damped == plain.replace(stiffness_proportional_damping_s=beta)
+    added = damped.linear_rotor().matrices.c - plain.linear_rotor().matrices.c
+    k = damped.shaft.matrices.k
+    np.testing.assert_allclose(added, beta * k, rtol=0, atol=1e-12 * beta * np.abs(k).max())

@@ -149,7 +149,9 @@ class RotorModel:
     ``FreeShaftRotor``, which its bearings need not hold); each damper adds its cage spring and
     its film. ``outputs`` are the nodes whose response is read (default: the disc nodes, else
     the unbalance nodes); ``modes`` the fixed-interface modes Craig–Bampton keeps besides the
-    damper, unbalance and output translations (§15; None: the full model).
+    damper, unbalance and output translations (§15; None: the full model). The default 10
+    cost up to 0.7 % of R near a resonance against the full model on ROSS's rotor_example on
+    two MR dampers (issue 18): raise ``modes`` where that matters.
     """
 
     shaft: ShaftRotor
@@ -274,11 +276,14 @@ class RotorModel:
         modes: int | None = 10,
         gravity_m_per_s2: float = 9.81,
         speed_rad_s: float = 0.0,
+        stiffness_proportional_damping_s: float = 0.0,
     ) -> RotorModel:
         """A ROSS ``Rotor`` on squeeze film dampers: its bearing elements at the damper nodes
         are removed (the dampers replace them), the rest taken through its assembled matrices
         and node numbering (multi-dof.md §14). ``dampers`` maps a node to a Damper (with the
-        article's fluid and cage spring) or a whole DamperStation (its node must match)."""
+        article's fluid and cage spring) or a whole DamperStation (its node must match).
+        ``stiffness_proportional_damping_s`` is β of the structural damping β K (see the
+        class); ROSS's speed-dependent bearings are taken at ``speed_rad_s``."""
         import ross  # the optional extra: pip install .[ross]
 
         if not isinstance(dampers, Mapping) or not dampers:
@@ -307,7 +312,14 @@ class RotorModel:
         shaft = FreeShaftRotor.from_matrices(m, k, c, g, unbalances=unbalances)
         if outputs is None:
             outputs = [int(d.n) for d in rotor.disk_elements] or None
-        return cls(shaft, stations, outputs=outputs, modes=modes, gravity_m_per_s2=gravity_m_per_s2)
+        return cls(
+            shaft,
+            stations,
+            outputs=outputs,
+            modes=modes,
+            gravity_m_per_s2=gravity_m_per_s2,
+            stiffness_proportional_damping_s=stiffness_proportional_damping_s,
+        )
 
     # --- assembly -----------------------------------------------------------------------------
 

@@ -36,7 +36,12 @@ class RotorRunOptions:
     ``start_time_s`` None starts at the speed ramp's start (0 for other schedules);
     ``initial`` "settled" (the settled orbit at the start speed and currents, §16.7; the
     default, as the Jeffcott core's) or "rest" (the static position, §16.4: a structure with
-    little damping of its own still rings from it long after).
+    little damping of its own still rings from it long after). ``rtol`` and ``atol_m`` go
+    together: the settled start's tolerance is 100 × ``rtol`` of the clearance (at least
+    1e-9), its flows run at ``atol_m`` / 100, so an ``rtol`` tightened alone meets the flows'
+    noise (rtol 1e-12 with the default atol_m: Newton stalls at 2.9e-9 at 150 rad/s on a
+    six-element rotor; with atol_m 1e-15 it settles); tighten ``atol_m`` with it, to about
+    ``rtol`` × the clearance.
     """
 
     unbalance_phase_deg: float = 0.0
