@@ -114,26 +114,31 @@ def article_toml() -> str:
 MAX_CONFIG_BYTES = 16 * 2**20
 
 
-def _too_large(source: str) -> ConfigError:
+def _too_large(source: str, what: str = "configuration") -> ConfigError:
     return ConfigError(
-        f"{source}: too large for a configuration (allowed: at most {MAX_CONFIG_BYTES} bytes "
+        f"{source}: too large for a {what} (allowed: at most {MAX_CONFIG_BYTES} bytes "
         f"= {MAX_CONFIG_BYTES >> 20} MiB, and tables of at most {MAX_TABLE_KNOTS} knots)"
     )
 
 
 def load_config(path: str | os.PathLike[str]) -> Config:
     """Read and validate a TOML configuration file."""
+    return loads_config(read_toml_text(path, "configuration"), source=os.fspath(path))
+
+
+def read_toml_text(path: str | os.PathLike[str], what: str) -> str:
+    """The text of a TOML file of ours (a configuration, a study, a rotor), at most
+    ``MAX_CONFIG_BYTES`` long: a ConfigError naming the file otherwise, before it is parsed."""
     try:
         with open(path, "rb") as file:  # one byte past the limit tells, whatever the file is
             data = file.read(MAX_CONFIG_BYTES + 1)
         if len(data) > MAX_CONFIG_BYTES:
-            raise _too_large(os.fspath(path))
-        text = data.decode("utf-8")
+            raise _too_large(os.fspath(path), what)
+        return data.decode("utf-8")
     except OSError as exc:
-        raise ConfigError(f"cannot read configuration {os.fspath(path)}: {exc.strerror}") from None
+        raise ConfigError(f"cannot read {what} {os.fspath(path)}: {exc.strerror}") from None
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{os.fspath(path)}: not UTF-8 text ({exc.reason})") from None
-    return loads_config(text, source=os.fspath(path))
 
 
 def loads_config(text: str, *, source: str = "<string>") -> Config:

@@ -89,3 +89,17 @@ def test_the_api_refuses_a_table_beyond_the_knot_limit_and_takes_one_at_it(sched
     with pytest.raises(mrsfd.InvalidInputError) as info:
         schedule(**{x: longer, y: np.append(values, values[-1])})
     assert str(info.value) == f"invalid {field}: {n + 1} knots (allowed: at most {n} knots)"
+
+
+def test_a_study_file_beyond_the_size_limit_is_refused_before_parsing(tmp_path):
+    """A sweep's study file (``mrsfd sweep STUDY.toml``) is read through the same limit as a
+    configuration (it was read whole and parsed, however large)."""
+    from mrsfd.sweep.study import load_study
+
+    path = tmp_path / "study.toml"
+    with open(path, "wb") as file:
+        file.truncate(64 * 2**20)
+    started = time.perf_counter()
+    with pytest.raises(mrsfd.ConfigError, match=r"too large for a study \(allowed: at most"):
+        load_study(path)
+    assert time.perf_counter() - started < 1.0

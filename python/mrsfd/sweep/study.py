@@ -26,10 +26,9 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
-from pathlib import Path
 from typing import Any
 
-from mrsfd.config import Config, _from_document
+from mrsfd.config import Config, _from_document, read_toml_text
 from mrsfd.errors import ConfigError, InvalidInputError
 from mrsfd.sweep.design import DESIGNS, Design
 
@@ -84,12 +83,7 @@ class StudyFile:
 def load_study(path: str | os.PathLike[str]) -> StudyFile:
     """Read a study file; ConfigError naming the file and the key otherwise."""
     source = os.fspath(path)
-    try:
-        text = Path(path).read_bytes().decode("utf-8")
-    except OSError as exc:
-        raise ConfigError(f"cannot read study {source}: {exc.strerror}") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{source}: not UTF-8 text ({exc.reason})") from None
+    text = read_toml_text(path, "study")
     try:
         document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
