@@ -5,7 +5,6 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import sys
 from collections.abc import Callable, Iterator
 
 # Plots render off-screen, in every process the tests start.
@@ -58,15 +57,16 @@ def _sigint_raises_keyboard_interrupt():
         signal.signal(signal.SIGINT, previous)
 
 
-#: Starts the command with SIGINT ignored, as ``nohup ... &`` would: a shim that sets the
-#: disposition and execs (no ``preexec_fn``: Python code between fork and exec can deadlock in
-#: a process with threads, and rayon's and Dask's are running here).
-_IGNORING_SIGINT = [
-    sys.executable,
-    "-c",
-    "import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_IGN); "
-    "os.execvp(sys.argv[1], sys.argv[1:])",
-]
+def _started_ignoring_sigint(args: list[str], options: dict) -> subprocess.Popen:
+    """A child that ignores SIGINT from its first instruction, as under ``nohup ... &``: this
+    process ignores it for the moment of the fork (no ``preexec_fn``: Python code between fork
+    and exec can deadlock in a process with threads, and rayon's and Dask's run here; a shim
+    that sets the ignore itself leaves its own start-up open to the signal)."""
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        return subprocess.Popen(args, process_group=0, **options)
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 @pytest.fixture
@@ -89,9 +89,10 @@ def sigint_child() -> Iterator[Callable[..., subprocess.Popen]]:
         # A caught signal is reset to its default by exec, and the session fixture above makes
         # SIGINT caught here whatever the suite inherited: the child starts with the default.
         assert signal.getsignal(signal.SIGINT) not in (signal.SIG_IGN, None)
-        if ignore_sigint:
-            args = [*_IGNORING_SIGINT, *args]
-        child = subprocess.Popen(args, process_group=0, **options)
+        if ignore_sigint:  # inherited through fork and exec from the moment it starts
+            child = _started_ignoring_sigint(args, options)
+        else:
+            child = subprocess.Popen(args, process_group=0, **options)
         children.append(child)
         return child
 
