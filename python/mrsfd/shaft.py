@@ -590,10 +590,9 @@ _MATERIAL_KEYS = ("density_kg_per_m3", "youngs_modulus_pa", "shear_modulus_pa", 
 def load_shaft_rotor(path: str | os.PathLike[str]) -> ShaftRotor:
     """Read a rotor from a TOML file (``[shaft.material]``, ``[[shaft.elements]]``,
     ``[[discs]]``, ``[[bearings]]``, ``[[unbalances]]``; units in the key names)."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read {os.fspath(path)}: {exc}") from None
+    from mrsfd.config import read_toml_text  # (here: config needs nothing of this module)
+
+    text = read_toml_text(path, "rotor")  # the configuration's size limit, before parsing
     return loads_shaft_rotor(text, source=os.fspath(path))
 
 

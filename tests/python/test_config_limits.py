@@ -103,3 +103,20 @@ def test_a_study_file_beyond_the_size_limit_is_refused_before_parsing(tmp_path):
     with pytest.raises(mrsfd.ConfigError, match=r"too large for a study \(allowed: at most"):
         load_study(path)
     assert time.perf_counter() - started < 1.0
+
+
+@pytest.mark.parametrize("loader", ["shaft", "rotor model"])
+def test_a_rotor_file_beyond_the_size_limit_is_refused_before_parsing(tmp_path, loader):
+    from mrsfd.general import load_rotor_model
+    from mrsfd.shaft import load_shaft_rotor
+
+    path = tmp_path / "rotor.toml"
+    with open(path, "wb") as file:
+        file.truncate(64 * 2**20)
+    load = load_shaft_rotor if loader == "shaft" else load_rotor_model
+    started = time.perf_counter()
+    with pytest.raises(mrsfd.ConfigError, match=r"too large for a rotor \(allowed: at most"):
+        load(path)
+    assert time.perf_counter() - started < 1.0
+    with pytest.raises(mrsfd.ConfigError, match=r"cannot read rotor .*missing.toml"):
+        load(tmp_path / "missing.toml")

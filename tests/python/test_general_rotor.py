@@ -317,12 +317,11 @@ def test_optimizer_improves_on_one_ampere(rotor, at_one_ampere):
 
 
 def _ross():
+    """ROSS, which the test extra installs: a failing import fails the test (a skip hid the
+    plotly incompatibility in CI)."""
     with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
-        warnings.simplefilter("ignore")
-        try:  # ROSS prints REFPROP notices on import; it breaks on import with plotly ≥ 6
-            import ross
-        except Exception as exc:  # pragma: no cover - ROSS is an optional extra
-            pytest.skip(f"ross is not importable: {exc}")
+        warnings.simplefilter("ignore")  # ROSS prints REFPROP notices on import
+        import ross
     return ross
 
 

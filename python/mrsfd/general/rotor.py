@@ -412,10 +412,9 @@ _SHAFT_TOP = ("shaft", "discs", "bearings", "unbalances")
 
 def load_rotor_model(path: str | os.PathLike[str]) -> RotorModel:
     """Read a rotor on dampers from a TOML file (see ``RotorModel.to_toml``)."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read {os.fspath(path)}: {exc}") from None
+    from mrsfd.config import read_toml_text  # (here: config needs nothing of this module)
+
+    text = read_toml_text(path, "rotor")  # the configuration's size limit, before parsing
     return loads_rotor_model(text, source=os.fspath(path))
 
 
