@@ -238,19 +238,34 @@ def test_a_bent_resonance_is_traced_through_its_folds():
 
 @pytest.mark.parametrize("after_s", [0.5, 2.0])
 def test_interrupting_a_bent_resonance_keeps_what_was_found(after_s):
-    """Cancelled during the sweeps, the fold checks or the traces: always the partial result."""
+    """Cancelled during the sweeps, the fold checks or the traces: always the partial result.
+    A call that returns normally must have returned before the token was raised (a machine
+    fast enough to finish in ``after_s``), never after: that would be a cancel ignored."""
     model = mrsfd.Model()
     model = model.replace(rotor=model.rotor.replace(unbalance_eccentricity_m=200e-6))
     token = _core.CancelToken()
-    threading.Timer(after_s, token.cancel).start()
+    raised_at: list[float] = []
+
+    def cancel() -> None:
+        raised_at.append(time.perf_counter())
+        token.cancel()
+
+    timer = threading.Timer(after_s, cancel)
+    timer.start()
     try:
         fr = mrsfd.frequency_response(
             model, currents=(0.0, 0.5), speeds=np.linspace(150.0, 250.0, 51), cancel=token
         )
     except mrsfd.Interrupted as exc:
+        assert raised_at, "interrupted without the token raised"
         assert isinstance(exc.partial, mrsfd.FrequencyResponse)
         assert any(c.stop_reason and "interrupted" in c.stop_reason for c in exc.partial.curves)
-    else:  # finished before the token was raised (a fast machine)
+    else:
+        returned_at = time.perf_counter()
+        timer.cancel()
+        # Raised before the return, only in the moment after the core's last look at it (the
+        # Python assembly of the curves) can the call still finish.
+        assert not raised_at or returned_at - raised_at[0] < 0.05, "the cancel was ignored"
         assert all(c.stop_reason is None for c in fr.curves)
 
 
