@@ -67,7 +67,8 @@ def _exit_130_on_interrupted(previous: Any) -> Any:
 
     def hook(kind: type[BaseException], value: BaseException, tb: Any) -> None:
         previous(kind, value, tb)
-        # -i, PYTHONINSPECT or a prompt: Python does not exit for a SystemExit raised here
+        # -i, an inspect request (sys.flags.inspect) or a prompt: Python does not exit for a
+        # SystemExit raised here
         # (it would print "Error in sys.excepthook"), and goes on to its REPL if it has one
         interactive = sys.flags.interactive or sys.flags.inspect or hasattr(sys, "ps1")
         if issubclass(kind, Interrupted) and not interactive:

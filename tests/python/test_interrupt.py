@@ -35,7 +35,12 @@ def _interrupt(
 ) -> tuple[int, float, str, str]:
     """Run ``args`` with ``start`` (the ``sigint_child`` fixture), SIGINT it after ``after_s``;
     (exit code, seconds to exit, stdout, stderr)."""
-    process = start(args)
+    return _signal_after(start(args), after_s)
+
+
+def _signal_after(process, after_s: float) -> tuple[int, float, str, str]:
+    """SIGINT the running ``process`` after ``after_s``; (exit code, seconds to exit, stdout,
+    stderr)."""
     time.sleep(after_s)
     assert process.poll() is None, "the command ended before the signal: give it more work"
     sent = time.perf_counter()
@@ -520,12 +525,7 @@ def _after_the_marker(start, argv: list[str], after_s: float, cwd=None):
     env = {k: v for k, v in os.environ.items() if k != "MRSFD_TRACEBACK"}
     process = start(_mrsfd() + argv, env={**env, "MRSFD_SIGINT_MARKER": "1"}, cwd=cwd)
     assert process.stderr.readline() == MARKER
-    time.sleep(after_s)
-    assert process.poll() is None, "the command ended before the signal: give it more work"
-    sent = time.perf_counter()
-    process.send_signal(signal.SIGINT)
-    out, err = process.communicate(timeout=30)
-    return process.returncode, time.perf_counter() - sent, out, err
+    return _signal_after(process, after_s)
 
 
 @pytest.mark.parametrize("name", sorted(ROTOR_COMMANDS))
