@@ -3,6 +3,12 @@
 //! boundary (`errors::boundary`); the long ones on a worker thread that Ctrl-C can stop
 //! (`interrupt::interruptible`).
 
+// mimalloc keeps freed memory for the next allocation; glibc's allocator handed the
+// megabytes of each eigenproblem back to the kernel and faulted them in again at the next,
+// a third of a 200-element `rotor show` in the kernel (docs/theory/multi-dof.md §10.1).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 mod batch;
 mod convert;
 mod errors;

@@ -197,8 +197,9 @@ def _show(args: argparse.Namespace) -> None:
         "modes": model.modes,
         "coordinates": int(model.transform.shape[1]),
     }
-    # The slow part: each is some 600 dense eigenproblems of the whole (unreduced) model, a
-    # cost that grows as the cube of its size (20 elements: about 20 s each on 2 cores).
+    # The slow part: each is some 450 eigenproblems of the whole (unreduced) model, by
+    # shift-invert Arnoldi from 400 states up (docs/theory/multi-dof.md §10.1): 6 elements
+    # 1.5 s, 50 elements 14 s, 200 elements 35 s on 2 cores.
     with _progress(not args.json, "critical speeds, dampers free and locked", 2) as tick:
         for state in ("free", "locked"):
             speeds = model.critical_speeds(count=3, dampers=state)

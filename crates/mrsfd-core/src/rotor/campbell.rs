@@ -2,7 +2,7 @@
 //! (docs/theory/multi-dof.md §11).
 
 use super::assembly::Matrices;
-use super::modal::{damped_modes, Mode, Whirl};
+use super::modal::{Mode, ModeSolver, Whirl};
 use crate::cancel::Cancel;
 use crate::error::{MrsfdError, Result};
 use rayon::prelude::*;
@@ -47,12 +47,21 @@ pub fn campbell_with(
     count: usize,
     cancel: &Cancel,
 ) -> Result<Campbell> {
+    campbell_by(&ModeSolver::new(matrices), speeds_rad_s, count, cancel)
+}
+
+fn campbell_by(
+    solver: &ModeSolver,
+    speeds_rad_s: &[f64],
+    count: usize,
+    cancel: &Cancel,
+) -> Result<Campbell> {
     check_speeds(speeds_rad_s)?;
     let modes = speeds_rad_s
         .par_iter()
         .map(|&w| {
             cancel.check(f64::NAN)?;
-            damped_modes(matrices, w, count)
+            solver.damped_modes(w, count)
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(Campbell {
@@ -82,16 +91,26 @@ pub fn critical_speeds_with(
     count: usize,
     cancel: &Cancel,
 ) -> Result<Vec<CriticalSpeed>> {
+    critical_speeds_by(&ModeSolver::new(matrices), speeds_rad_s, count, cancel)
+}
+
+/// `critical_speeds_with` by the given mode solver (its tests compare the two solvers).
+pub fn critical_speeds_by(
+    solver: &ModeSolver,
+    speeds_rad_s: &[f64],
+    count: usize,
+    cancel: &Cancel,
+) -> Result<Vec<CriticalSpeed>> {
     // The lowest `count` forward modes are among the lowest 2·count of both whirls (each
     // forward mode has its backward twin below it); asked for `count` only, the second
     // forward mode was missing from every diagram and its critical speed never found. Two
     // more for an overdamped pair of rigid-body modes (soft magnetic bearings) that comes in
     // below ζ = 0.99 at speed and takes two places.
     let modes = 2 * count + 2;
-    let diagram = campbell_with(matrices, speeds_rad_s, modes, cancel)?;
+    let diagram = campbell_by(solver, speeds_rad_s, modes, cancel)?;
     let at = |w: f64| -> Result<Vec<Mode>> {
         cancel.check(f64::NAN)?;
-        damped_modes(matrices, w, modes)
+        solver.damped_modes(w, modes)
     };
     let mut found: Vec<CriticalSpeed> = Vec::new();
     for i in 0..speeds_rad_s.len().saturating_sub(1) {

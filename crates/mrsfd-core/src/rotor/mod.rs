@@ -9,6 +9,7 @@ pub mod bearing;
 pub mod campbell;
 pub mod disc;
 pub mod element;
+mod krylov;
 pub mod material;
 pub mod modal;
 pub mod reduction;
@@ -19,12 +20,13 @@ pub mod unbalance;
 pub use assembly::{check_support, Matrices, RotorLayout, ShaftModel, DOF_PER_NODE};
 pub use bearing::Bearing;
 pub use campbell::{
-    campbell, campbell_with, critical_speeds, critical_speeds_with, Campbell, CriticalSpeed,
+    campbell, campbell_with, critical_speeds, critical_speeds_by, critical_speeds_with, Campbell,
+    CriticalSpeed,
 };
 pub use disc::Disc;
 pub use element::ShaftElement;
 pub use material::Material;
-pub use modal::{damped_modes, undamped_modes, Mode, UndampedModes, Whirl};
+pub use modal::{damped_modes, undamped_modes, Mode, ModeSolver, UndampedModes, Whirl};
 pub use reduction::{craig_bampton, Reduction};
 pub use response::{unbalance_response, UnbalanceResponse};
 pub use table::LayoutTable;

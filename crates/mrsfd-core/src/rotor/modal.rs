@@ -2,6 +2,7 @@
 //! (docs/theory/multi-dof.md §9–§10).
 
 use super::assembly::{well_pivoted, Matrices, DOF_PER_NODE};
+use super::krylov::LowModes;
 use crate::error::{finite, MrsfdError, Result};
 use nalgebra::{Cholesky, Complex, DMatrix, DVector, Schur, SymmetricEigen};
 
@@ -108,7 +109,69 @@ pub fn undamped_modes(matrices: &Matrices) -> Result<UndampedModes> {
 /// The lowest `count` oscillating modes at the speed Ω, from the state-space eigenvalues
 /// (§10). Overdamped (real) eigenvalues are left out.
 pub fn damped_modes(matrices: &Matrices, speed_rad_s: f64, count: usize) -> Result<Vec<Mode>> {
-    finite("speed_rad_s", speed_rad_s)?;
+    ModeSolver::new(matrices).damped_modes(speed_rad_s, count)
+}
+
+/// A model of at least this many states (2n) has its lowest modes found by shift-invert
+/// block Arnoldi (§10.1); a smaller one by the dense Schur form, which is faster there.
+const KRYLOV_STATES: usize = 400;
+
+/// `damped_modes` at many speeds of one model, the work that does not depend on the speed
+/// done once (§10.1).
+pub struct ModeSolver<'a> {
+    matrices: &'a Matrices,
+    low: Option<LowModes>,
+}
+
+impl<'a> ModeSolver<'a> {
+    /// Shift-invert Arnoldi for a model of `KRYLOV_STATES` states or more, the dense Schur
+    /// form otherwise and wherever Arnoldi does not settle the modes.
+    pub fn new(matrices: &'a Matrices) -> Self {
+        if 2 * matrices.dof_count() >= KRYLOV_STATES {
+            Self::krylov(matrices)
+        } else {
+            Self::dense(matrices)
+        }
+    }
+
+    /// Always the dense Schur form.
+    pub fn dense(matrices: &'a Matrices) -> Self {
+        ModeSolver {
+            matrices,
+            low: None,
+        }
+    }
+
+    /// Shift-invert Arnoldi whatever the size, where K can be inverted.
+    pub fn krylov(matrices: &'a Matrices) -> Self {
+        ModeSolver {
+            matrices,
+            low: LowModes::new(matrices),
+        }
+    }
+
+    /// Whether this solver tries Arnoldi before the dense form.
+    pub fn uses_krylov(&self) -> bool {
+        self.low.is_some()
+    }
+
+    /// The modes by Arnoldi alone: None where it does not settle them (tests).
+    pub fn krylov_modes(&self, speed_rad_s: f64, count: usize) -> Option<Vec<Mode>> {
+        let low = self.low.as_ref()?;
+        low.modes(self.matrices, speed_rad_s, count)
+    }
+
+    /// The lowest `count` oscillating modes at `speed_rad_s` (see [`damped_modes`]).
+    pub fn damped_modes(&self, speed_rad_s: f64, count: usize) -> Result<Vec<Mode>> {
+        finite("speed_rad_s", speed_rad_s)?;
+        if let Some(modes) = self.krylov_modes(speed_rad_s, count) {
+            return Ok(modes);
+        }
+        dense_modes(self.matrices, speed_rad_s, count)
+    }
+}
+
+fn dense_modes(matrices: &Matrices, speed_rad_s: f64, count: usize) -> Result<Vec<Mode>> {
     let lambdas = oscillating_eigenvalues(matrices, speed_rad_s)?;
     let mut modes = Vec::new();
     let mut i = 0;
@@ -116,7 +179,7 @@ pub fn damped_modes(matrices: &Matrices, speed_rad_s: f64, count: usize) -> Resu
         // A cluster: eigenvalues equal to round-off, e.g. the forward/backward pair of an
         // isotropic rotor at standstill or a mode without tilt (§10).
         let mut j = i + 1;
-        while j < lambdas.len() && (lambdas[j] - lambdas[i]).norm() <= 1e-6 * lambdas[i].norm() {
+        while j < lambdas.len() && (lambdas[j] - lambdas[i]).norm() <= CLUSTER * lambdas[i].norm() {
             j += 1;
         }
         modes.extend(cluster_modes(matrices, speed_rad_s, &lambdas[i..j])?);
@@ -156,11 +219,24 @@ fn oscillating_eigenvalues(matrices: &Matrices, speed_rad_s: f64) -> Result<Vec<
         .complex_eigenvalues()
         .iter()
         .copied()
-        .filter(|l| l.im > (1.0 - 0.99f64 * 0.99).sqrt() * l.norm())
+        .filter(|&l| oscillates(l))
         .collect();
     lambdas.sort_by(|a, b| a.im.total_cmp(&b.im));
     Ok(lambdas)
 }
+
+/// Im λ > √(1 − 0.99²) |λ|: a damping ratio below 0.99.
+pub(super) fn oscillates(lambda: C64) -> bool {
+    lambda.im > oscillating_im_share() * lambda.norm()
+}
+
+/// The least share Im λ / |λ| of an oscillating mode, √(1 − 0.99²) ≈ 0.141.
+pub(super) fn oscillating_im_share() -> f64 {
+    (1.0 - 0.99f64 * 0.99).sqrt()
+}
+
+/// Eigenvalues within this relative distance of each other form a cluster (§10).
+pub(super) const CLUSTER: f64 = 1e-6;
 
 /// Shapes for a cluster of (nearly) equal eigenvalues by inverse iteration on the dynamic
 /// stiffness D(λ) = λ²M + λ(C + ΩG) + K, then forward/backward split within the cluster.
@@ -191,10 +267,17 @@ fn cluster_modes(matrices: &Matrices, speed_rad_s: f64, lambdas: &[C64]) -> Resu
         })?;
         v = w.qr().q();
     }
-    let (s, t) = whirl_forms(&v, false);
+    Ok(modes_in(lambdas, &v))
+}
+
+/// The modes of a cluster `lambdas` from an orthonormal basis `v` (n × p) of their shapes:
+/// split by whirl within the cluster (§10).
+pub(super) fn modes_in(lambdas: &[C64], v: &DMatrix<C64>) -> Vec<Mode> {
+    let p = lambdas.len();
+    let (s, t) = whirl_forms(v, false);
     let (s, t) = if t.trace().re < 1e-12 {
         // No translation in these modes: judge the whirl by the tilts.
-        whirl_forms(&v, true)
+        whirl_forms(v, true)
     } else {
         (s, t)
     };
@@ -202,14 +285,14 @@ fn cluster_modes(matrices: &Matrices, speed_rad_s: f64, lambdas: &[C64]) -> Resu
     let mut shapes: Vec<(f64, DVector<C64>)> = coeffs
         .into_iter()
         .map(|(r, c)| {
-            let x = &v * c;
+            let x = v * c;
             let norm = x.norm();
             (r, x / C64::new(norm, 0.0))
         })
         .collect();
     shapes.sort_by(|a, b| a.0.total_cmp(&b.0));
     // Backward before forward: a split pair has its backward branch below (§10).
-    Ok(lambdas
+    lambdas
         .iter()
         .zip(shapes)
         .map(|(&lambda, (r, shape))| Mode {
@@ -226,7 +309,7 @@ fn cluster_modes(matrices: &Matrices, speed_rad_s: f64, lambdas: &[C64]) -> Resu
             whirl_ratio: r,
             shape,
         })
-        .collect())
+        .collect()
 }
 
 /// The whirl form W = Σ 2 Im(Y Z̄) and the orbit size T = Σ |Y|² + |Z|² over the nodes,
