@@ -2,7 +2,8 @@
 //! (docs/theory/multi-dof.md §11).
 
 use super::assembly::Matrices;
-use super::modal::{Mode, ModeSolver, Whirl};
+use super::modal::{Mode, Whirl};
+use super::mode_solver::ModeSolver;
 use crate::cancel::Cancel;
 use crate::error::{MrsfdError, Result};
 use rayon::prelude::*;

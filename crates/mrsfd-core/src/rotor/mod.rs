@@ -12,6 +12,7 @@ pub mod element;
 mod krylov;
 pub mod material;
 pub mod modal;
+pub mod mode_solver;
 pub mod reduction;
 pub mod response;
 pub mod table;
@@ -26,7 +27,8 @@ pub use campbell::{
 pub use disc::Disc;
 pub use element::ShaftElement;
 pub use material::Material;
-pub use modal::{damped_modes, undamped_modes, Mode, ModeSolver, UndampedModes, Whirl};
+pub use modal::{undamped_modes, Mode, UndampedModes, Whirl};
+pub use mode_solver::{damped_modes, ModeSolver};
 pub use reduction::{craig_bampton, Reduction};
 pub use response::{unbalance_response, UnbalanceResponse};
 pub use table::LayoutTable;

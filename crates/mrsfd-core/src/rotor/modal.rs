@@ -2,8 +2,7 @@
 //! (docs/theory/multi-dof.md §9–§10).
 
 use super::assembly::{well_pivoted, Matrices, DOF_PER_NODE};
-use super::krylov::LowModes;
-use crate::error::{finite, MrsfdError, Result};
+use crate::error::{MrsfdError, Result};
 use nalgebra::{Cholesky, Complex, DMatrix, DVector, Schur, SymmetricEigen};
 
 type C64 = Complex<f64>;
@@ -51,7 +50,7 @@ pub fn undamped_modes(matrices: &Matrices) -> Result<UndampedModes> {
         return Err(MrsfdError::invalid(
             "k",
             format!("not symmetric (|k − kᵀ| up to {asym:e}, cross-coupled bearings)"),
-            "a symmetric stiffness for undamped modes; use modal::damped_modes instead",
+            "a symmetric stiffness for undamped modes; use rotor::damped_modes instead",
         ));
     }
     let m = &matrices.mass;
@@ -106,72 +105,14 @@ pub fn undamped_modes(matrices: &Matrices) -> Result<UndampedModes> {
     })
 }
 
-/// The lowest `count` oscillating modes at the speed Ω, from the state-space eigenvalues
-/// (§10). Overdamped (real) eigenvalues are left out.
-pub fn damped_modes(matrices: &Matrices, speed_rad_s: f64, count: usize) -> Result<Vec<Mode>> {
-    ModeSolver::new(matrices).damped_modes(speed_rad_s, count)
-}
-
-/// A model of at least this many states (2n) has its lowest modes found by shift-invert
-/// block Arnoldi (§10.1); a smaller one by the dense Schur form, which is faster there.
-const KRYLOV_STATES: usize = 400;
-
-/// `damped_modes` at many speeds of one model, the work that does not depend on the speed
-/// done once (§10.1).
-pub struct ModeSolver<'a> {
-    matrices: &'a Matrices,
-    low: Option<LowModes>,
-}
-
-impl<'a> ModeSolver<'a> {
-    /// Shift-invert Arnoldi for a model of `KRYLOV_STATES` states or more, the dense Schur
-    /// form otherwise and wherever Arnoldi does not settle the modes.
-    pub fn new(matrices: &'a Matrices) -> Self {
-        if 2 * matrices.dof_count() >= KRYLOV_STATES {
-            Self::krylov(matrices)
-        } else {
-            Self::dense(matrices)
-        }
-    }
-
-    /// Always the dense Schur form.
-    pub fn dense(matrices: &'a Matrices) -> Self {
-        ModeSolver {
-            matrices,
-            low: None,
-        }
-    }
-
-    /// Shift-invert Arnoldi whatever the size, where K can be inverted.
-    pub fn krylov(matrices: &'a Matrices) -> Self {
-        ModeSolver {
-            matrices,
-            low: LowModes::new(matrices),
-        }
-    }
-
-    /// Whether this solver tries Arnoldi before the dense form.
-    pub fn uses_krylov(&self) -> bool {
-        self.low.is_some()
-    }
-
-    /// The modes by Arnoldi alone: None where it does not settle them (tests).
-    pub fn krylov_modes(&self, speed_rad_s: f64, count: usize) -> Option<Vec<Mode>> {
-        let low = self.low.as_ref()?;
-        low.modes(self.matrices, speed_rad_s, count)
-    }
-
-    /// The lowest `count` oscillating modes at `speed_rad_s` (see [`damped_modes`]).
-    pub fn damped_modes(&self, speed_rad_s: f64, count: usize) -> Result<Vec<Mode>> {
-        finite("speed_rad_s", speed_rad_s)?;
-        if let Some(modes) = self.krylov_modes(speed_rad_s, count) {
-            return Ok(modes);
-        }
-        dense_modes(self.matrices, speed_rad_s, count)
-    }
-}
-
-fn dense_modes(matrices: &Matrices, speed_rad_s: f64, count: usize) -> Result<Vec<Mode>> {
+/// The lowest `count` oscillating modes at the speed Ω from the dense Schur form of the
+/// state matrix (§10); overdamped (real) eigenvalues are left out. `damped_modes` chooses
+/// between this and Arnoldi (§10.1).
+pub(super) fn dense_modes(
+    matrices: &Matrices,
+    speed_rad_s: f64,
+    count: usize,
+) -> Result<Vec<Mode>> {
     let lambdas = oscillating_eigenvalues(matrices, speed_rad_s)?;
     let mut modes = Vec::new();
     let mut i = 0;
