@@ -81,9 +81,8 @@ impl LowModes {
         let n = self.n;
         let states = 2 * n;
         // s A⁻¹ on scaled states (q, q̇/s): (q, u) ↦ (−s K⁻¹(C + ΩG) q − s² K⁻¹M u, q).
-        // No matrix of the model's size is formed per speed: 20 MB allocated and freed at
-        // each one were returned to the kernel by the allocator and faulted back in, a third
-        // of the run (strace, perf).
+        // Two products rather than K⁻¹(C + ΩG) formed at each speed: nothing of the
+        // model's size is allocated per speed.
         let apply = |x: &DMatrix<f64>| -> DMatrix<f64> {
             let mut y = DMatrix::zeros(states, x.ncols());
             let q = x.rows(0, n);
@@ -93,7 +92,7 @@ impl LowModes {
             y.rows_mut(n, n).copy_from(&q);
             y
         };
-        let largest = (LARGEST_SIZE.min(states - 2 * BLOCK) / BLOCK) * BLOCK;
+        let largest = (LARGEST_SIZE.min(states.saturating_sub(2 * BLOCK)) / BLOCK) * BLOCK;
         let mut arnoldi = Arnoldi::new(states, largest)?;
         let mut size = FIRST_SIZE.max(6 * count);
         loop {
@@ -113,7 +112,7 @@ impl LowModes {
     }
 
     /// The modes from the settled Ritz values: each cluster's shapes by inverse iteration on
-    /// the Schur form, checked against the model itself.
+    /// H_k, checked against the model itself.
     fn shapes(
         &self,
         matrices: &Matrices,
@@ -234,8 +233,8 @@ impl Arnoldi {
         })
     }
 
-    /// Room for a space of `size` vectors. Allocated as the space grows, not at its largest
-    /// size: zeroing 10 MB at each speed was a quarter of a 200-element `rotor show` (perf).
+    /// Room for a space of `size` vectors, allocated as the space grows rather than at its
+    /// largest size (10 MB per speed at 200 elements, mostly never used).
     fn reserve(&mut self, size: usize) {
         if self.hessenberg.ncols() < size {
             let basis = std::mem::replace(&mut self.basis, DMatrix::zeros(0, 0));
@@ -350,9 +349,8 @@ impl Arnoldi {
 struct Ritz {
     h: DMatrix<f64>,
     values: Vec<C64>,
-    /// Room for the factors of H_k − μI, reused from one Ritz value to the next: a fresh
-    /// k × k complex matrix for each cost a page fault per 4 kB (a third of a 200-element
-    /// `rotor show` in the kernel, perf).
+    /// Room for the factors of H_k − μI, reused from one Ritz value to the next rather than
+    /// allocated for each.
     factors: std::cell::RefCell<ShiftedHessenberg>,
 }
 
