@@ -14,8 +14,8 @@
 
 use crate::error::{MrsfdError, Result};
 use crate::film::{Film, FilmForce, FilmQuadrature};
-use crate::integrate::StepControl;
 use crate::model::{FilmModel, Model};
+use crate::step_control::StepControl;
 use std::cell::Cell;
 
 /// Inputs of the right-hand side that come from the schedules.

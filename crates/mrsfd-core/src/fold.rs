@@ -10,7 +10,7 @@ use crate::dynamics::Rotordynamics;
 use crate::error::{MrsfdError, Result};
 use crate::integrate::{Carry, SolverStats};
 use crate::periodic::Orbit;
-use crate::response::{measure, with_segment, ResponseOptions, ResponsePoint};
+use crate::response_point::{measure, with_segment, ResponseOptions, ResponsePoint};
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::TAU;
 

@@ -3,8 +3,8 @@
 //! in degrees), the step control and the film quadrature flattened into one table.
 
 use crate::error::Result;
-use crate::integrate::Method;
 use crate::simulate::{unbalance_phase_rad, Initial, SimulationOptions};
+use crate::step_control::Method;
 use serde::de::{self, Deserializer, Visitor};
 use serde::{Deserialize, Serialize};
 use std::fmt;

@@ -7,7 +7,8 @@
 //! static position bring the start inside Newton's basin.
 
 use crate::error::{MrsfdError, Result};
-use crate::integrate::{Carry, Segment, SolverStats, StepControl};
+use crate::integrate::{Carry, Segment, SolverStats};
+use crate::step_control::StepControl;
 use nalgebra::{DMatrix, DVector};
 
 /// Shooting settings.
@@ -50,8 +51,22 @@ impl Orbit {
     /// Largest |multiplier|: below 1 the orbit attracts its neighbours (stable); NaN if any
     /// multiplier is NaN.
     pub fn spectral_radius(&self, rigid: bool) -> f64 {
-        crate::response::spectral_radius(&self.floquet_multipliers(rigid))
+        spectral_radius(&self.floquet_multipliers(rigid))
     }
+}
+
+/// Largest |μ|; NaN if any multiplier is (then the orbit is not called stable).
+pub fn spectral_radius(multipliers: &[(f64, f64)]) -> f64 {
+    multipliers
+        .iter()
+        .map(|(re, im)| re.hypot(*im))
+        .fold(0.0, |a, b| {
+            if a.is_nan() || b.is_nan() {
+                f64::NAN
+            } else {
+                a.max(b)
+            }
+        })
 }
 
 /// State at `t_start` on the periodic orbit of `segment` (constant speed and current),

@@ -7,7 +7,7 @@ use crate::controller::Controller;
 use crate::dynamics::{Counters, Rotordynamics};
 use crate::error::{finite, MrsfdError, Result};
 use crate::film::FilmQuadrature;
-use crate::integrate::{Carry, JournalGuess, Segment, SolverStats, StepControl, StepView};
+use crate::integrate::{Carry, JournalGuess, Segment, SolverStats, StepView};
 use crate::model::{FilmModel, Model};
 use crate::periodic::{settled_state, Shooting};
 use crate::roots::falling_zero;
@@ -15,6 +15,7 @@ use crate::schedule::{
     current_square_integral, piece_index, speed_at, time_in_range, CurrentPiece, CurrentSchedule,
     SpeedPiece, SpeedSchedule,
 };
+use crate::step_control::StepControl;
 use std::cell::Cell;
 
 /// How the run begins.

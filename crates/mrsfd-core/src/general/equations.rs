@@ -14,8 +14,8 @@ use super::model::{GeneralRotor, RotorUnbalance, Station};
 use crate::dynamics::{Counters, JournalTolerance};
 use crate::error::{MrsfdError, Result};
 use crate::film::{Film, FilmForce, FilmQuadrature};
-use crate::integrate::StepControl;
 use crate::schedule::Rotation;
+use crate::step_control::StepControl;
 use nalgebra::{DMatrix, DVector, DVectorView, Matrix2, Vector2};
 use std::cell::RefCell;
 

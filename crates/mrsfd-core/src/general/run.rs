@@ -9,12 +9,13 @@ use crate::cancel::Cancel;
 use crate::dynamics::Counters;
 use crate::error::{finite, MrsfdError, Result};
 use crate::film::FilmQuadrature;
-use crate::integrate::{with_time, Method, SolverStats, StepControl};
+use crate::integrate::{with_time, SolverStats};
 use crate::roots::falling_zero;
 use crate::schedule::{
     piece_index, speed_at, time_in_range, CurrentPiece, CurrentSchedule, SpeedPiece, SpeedSchedule,
 };
 use crate::simulate::{merge_close_times, Extremum};
+use crate::step_control::{Method, StepControl};
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
