@@ -2,7 +2,7 @@
 //! unknown and missing keys are refused by the forms, ranges are left to the core's `validate`
 //! (one source of truth).
 
-use crate::errors::{invalid, to_py};
+use crate::errors::{given, invalid, to_py};
 use crate::interrupt::{cancel_of, CancelToken};
 use crate::table::from_table;
 use mrsfd_core::model::Model;
@@ -20,15 +20,6 @@ fn named(path: &str) -> String {
     } else {
         path.into()
     }
-}
-
-/// "<repr of the value> (allowed: <allowed>)", in the core's wording.
-pub(crate) fn given(v: &Bound<'_, PyAny>, allowed: &str) -> String {
-    let shown = v
-        .repr()
-        .map(|r| r.to_string())
-        .unwrap_or_else(|_| "the value".into());
-    format!("{shown} (allowed: {allowed})")
 }
 
 /// A dict section with its path, which checks for unknown and missing keys: the reader of the

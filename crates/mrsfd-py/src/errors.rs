@@ -129,6 +129,15 @@ pub fn invalid(field: &str, allowed: &str) -> PyErr {
     raise(INVALID, format!("invalid {field}: {allowed}"))
 }
 
+/// "<repr of the value> (allowed: <allowed>)", in the core's wording.
+pub(crate) fn given(v: &Bound<'_, PyAny>, allowed: &str) -> String {
+    let shown = v
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "the value".into());
+    format!("{shown} (allowed: {allowed})")
+}
+
 /// Boundaries active anywhere in the process: while one is, panics are recorded, not printed.
 static ACTIVE: AtomicUsize = AtomicUsize::new(0);
 /// The last panic's message and location, for the `InternalError`.

@@ -4,7 +4,7 @@
 //! keys are refused by name, ranges are the core's to check.
 
 use crate::convert::{current_from, model_from, model_to, speed_from, Section};
-use crate::errors::{boundary, exceptions, invalid, raise, to_py, INVALID, NAMES};
+use crate::errors::{boundary, exceptions, given, invalid, raise, to_py, INVALID, NAMES};
 use crate::interrupt::{cancel_of, interrupted, interruptible, one_run, CancelToken};
 use crate::rotor::{real_array, structure_from};
 use mrsfd_core::general::{
@@ -70,7 +70,7 @@ fn renamed(py: Python<'_>, e: PyErr, from: &[&str], to: &str) -> PyErr {
 fn index_from(s: &Section<'_>, key: &str) -> PyResult<usize> {
     let v = s.get(key)?;
     v.extract::<usize>()
-        .map_err(|_| invalid(&s.field(key), &crate::convert::given(&v, "an integer ≥ 0")))
+        .map_err(|_| invalid(&s.field(key), &given(&v, "an integer ≥ 0")))
 }
 
 /// One damper station: its node, cage spring, damper, fluid and optional own schedule.
@@ -136,7 +136,7 @@ pub(crate) fn rotor_from(obj: &Bound<'_, PyAny>) -> PyResult<RotorOnDampers> {
         Some(v) => v.extract::<Vec<usize>>().map_err(|_| {
             invalid(
                 "outputs",
-                &crate::convert::given(&v, "a list of node numbers, integers ≥ 0"),
+                &given(&v, "a list of node numbers, integers ≥ 0"),
             )
         })?,
         None => Vec::new(),
@@ -145,7 +145,7 @@ pub(crate) fn rotor_from(obj: &Bound<'_, PyAny>) -> PyResult<RotorOnDampers> {
         Some(v) => Some(v.extract::<usize>().map_err(|_| {
             invalid(
                 "modes",
-                &crate::convert::given(&v, "an integer ≥ 0, or None for the full model"),
+                &given(&v, "an integer ≥ 0, or None for the full model"),
             )
         })?),
         None => None,
@@ -189,12 +189,9 @@ fn options_from(
         o.t_end_s = v;
     }
     if let Some(v) = s.get_opt("window_s")? {
-        let w: (f64, f64) = v.extract().map_err(|_| {
-            invalid(
-                "options.window_s",
-                &crate::convert::given(&v, "[start, end] in s"),
-            )
-        })?;
+        let w: (f64, f64) = v
+            .extract()
+            .map_err(|_| invalid("options.window_s", &given(&v, "[start, end] in s")))?;
         o.window_s = Some(w);
     }
     if s.get_opt("output")?.is_some() {
@@ -218,7 +215,7 @@ fn options_from(
         let x: Vec<f64> = v.extract().map_err(|_| {
             invalid(
                 "options.initial_state",
-                &crate::convert::given(&v, "a list of numbers (p, v_m)"),
+                &given(&v, "a list of numbers (p, v_m)"),
             )
         })?;
         o.initial = GeneralInitial::State(x.into());
@@ -239,12 +236,9 @@ fn options_from(
         o.quadrature.edge_points = index_from(&s, "edge_points")?;
     }
     if let Some(v) = s.get_opt("record")? {
-        o.record = v.extract().map_err(|_| {
-            invalid(
-                "options.record",
-                &crate::convert::given(&v, "true or false"),
-            )
-        })?;
+        o.record = v
+            .extract()
+            .map_err(|_| invalid("options.record", &given(&v, "true or false")))?;
     }
     if let Some(v) = s.f64_opt("unbalance_phase_deg")? {
         shift = unbalance_phase_rad("options.unbalance_phase_deg", v).map_err(to_py)?;
@@ -456,7 +450,7 @@ pub fn general_run_batch<'py>(
                 let (c, phase): (Bound<'py, PyAny>, f64) = item.extract().map_err(|_| {
                     invalid(
                         &format!("cases[{i}]"),
-                        &crate::convert::given(&item, "a pair (current dict, phase shift in rad)"),
+                        &given(&item, "a pair (current dict, phase shift in rad)"),
                     )
                 })?;
                 mrsfd_core::error::finite(&format!("cases[{i}][1]"), phase).map_err(to_py)?;

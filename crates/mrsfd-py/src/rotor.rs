@@ -3,8 +3,8 @@
 //! Keys carry their SI units; unknown and missing keys are refused by name, ranges are the
 //! core's to check (docs/theory/multi-dof.md §8).
 
-use crate::convert::{given, Section};
-use crate::errors::{boundary, invalid, to_py};
+use crate::convert::Section;
+use crate::errors::{boundary, given, invalid, to_py};
 use crate::interrupt::{interrupted, interruptible_owned};
 use crate::table::from_table;
 use mrsfd_core::rotor::response::check_unbalances;

@@ -7,8 +7,7 @@
 //! article's model dict takes 3.0 μs instead of 2.1 μs, a 50-point current table 14 μs instead
 //! of 11 μs, a 10-element shaft 27 μs instead of 24 μs, while the shortest run takes ~70 ms.
 
-use crate::convert::given;
-use crate::errors::invalid;
+use crate::errors::{given, invalid};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use pythonize::{Depythonizer, PythonizeError};
