@@ -129,7 +129,8 @@ def test_the_lazy_exports_and_the_type_checking_imports_agree():
 
 
 def test_every_submodule_loads_on_attribute_access():
-    files = {p.stem for p in Path(mrsfd.__file__).parent.glob("*.py")}
+    # cli is a package since it was split (python/mrsfd/cli/), and loads as when it was a file.
+    files = {p.stem for p in Path(mrsfd.__file__).parent.glob("*.py")} | {"cli"}
     assert {f for f in files if not f.startswith("_")} == mrsfd._SUBMODULES
     for name in sorted(mrsfd._SUBMODULES):
         assert getattr(mrsfd, name).__name__ == f"mrsfd.{name}"
