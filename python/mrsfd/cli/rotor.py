@@ -198,7 +198,7 @@ def _show(args: argparse.Namespace) -> None:
     }
     # The slow part: each is some 450 eigenproblems of the whole (unreduced) model, by
     # shift-invert Arnoldi from 400 states up (docs/theory/multi-dof.md §10.1): 6 elements
-    # 1.5 s, 50 elements 14 s, 200 elements 35 s on 2 cores.
+    # 1.5 s, 50 elements 14 s, 200 elements 2 min on 2 cores.
     with _progress(not args.json, "critical speeds, dampers free and locked", 2) as tick:
         for state in ("free", "locked"):
             speeds = model.critical_speeds(count=3, dampers=state)

@@ -44,7 +44,10 @@ impl LowModes {
         let n = matrices.dof_count();
         let k = &matrices.stiffness;
         let inv = k.clone().lu().try_inverse()?;
-        let error = (k * &inv - DMatrix::<f64>::identity(n, n)).amax();
+        // One vector with a component along every DOF checks the inverse at O(n²), where
+        // K K⁻¹ − I costs another O(n³) product.
+        let b = DVector::from_fn(n, |i, _| 1.0 + 0.5 * (1.3 * i as f64).sin());
+        let error = (k * (&inv * &b) - &b).amax() / b.amax();
         if error.is_nan() || error > 1e-6 {
             return None;
         }
@@ -138,9 +141,9 @@ impl LowModes {
                 j += 1;
             }
             let y = ritz.vectors(lambdas[i].1, j - i);
-            // The Ritz vectors' q part, (2n × k real) · (k × p complex).
-            let re = basis * y.map(|c| c.re);
-            let im = basis * y.map(|c| c.im);
+            // The Ritz vectors' q part, (n × k real) · (k × p complex).
+            let re = basis.rows(0, self.n) * y.map(|c| c.re);
+            let im = basis.rows(0, self.n) * y.map(|c| c.im);
             let q = DMatrix::from_fn(self.n, j - i, |r, c| C64::new(re[(r, c)], im[(r, c)]));
             let v = q.qr().q();
             let cluster: Vec<C64> = lambdas[i..j].iter().map(|x| x.0).collect();
