@@ -503,10 +503,11 @@ def test_a_ross_rotor_of_two_shafts_is_refused_by_name_on_both_paths(example, ki
         mrsfd.Model.from_ross(rotor, dampers={node: mrsfd.Damper()})
 
 
-# The named failures of the general rotor (issue 18 item 7). A settled orbit the flows cannot
-# resolve: rtol 1e-12 with the default atol_m (the flows of the period map 100× tighter
-# still); measured: Newton stalls at 150 rad/s (residual 2.9e-9, scaled), 160 and 200 settle.
-_UNSETTLEABLE = RotorRunOptions(t_end_s=1.4, rtol=1e-12, record=False)
+# The named failures of the general rotor (issue 18 item 7). A settled orbit not found: no
+# Newton iteration allowed, so the four warm-up periods from rest must settle alone, which a
+# structure this lightly damped does not. (Until the shooting with the exact monodromy, rtol
+# 1e-12 with the default atol_m stalled Newton at 150 rad/s; it settles now.)
+_UNSETTLEABLE = RotorRunOptions(t_end_s=1.4, shooting_iterations=0, record=False)
 
 
 def test_a_settled_start_during_an_acceleration_is_refused_by_name(rotor):
@@ -531,11 +532,19 @@ def test_a_speed_that_does_not_settle_is_its_row_and_rest_is_followable(rotor):
     (measured: 1.1e-6 relative; at 1 A the yield stress holds the journals wherever they
     stop, an orbit of its own)."""
     table = steady_response_rotor(rotor, [150.0, 200.0], options=_UNSETTLEABLE)
-    failed = table["status"][0]
-    assert failed.startswith("SolverError: periodic orbit at 150 rad/s did not converge")
-    assert 'Try initial = "rest"' in failed
-    assert np.isnan(table.R_um[0])
-    assert table["status"][1] == "ok"  # the other speed is kept
+    for i, speed in enumerate((150, 200)):  # each speed its own row, with its own reason
+        failed = table["status"][i]
+        assert failed.startswith(f"SolverError: periodic orbit at {speed} rad/s did not converge")
+        assert "after 0 Newton iterations" in failed
+        assert 'Try initial = "rest"' in failed
+        assert np.isnan(table.R_um[i])
+    # With the default budget the same speeds settle, and their orbits say they are stable.
+    settles = steady_response_rotor(
+        rotor, [150.0, 200.0], options=_UNSETTLEABLE.replace(shooting_iterations=None)
+    )
+    assert list(settles["status"]) == ["ok", "ok"]
+    assert list(settles["stable"]) == [True, True]
+    assert (settles["spectral_radius"] < 1.0).all()
     off = ConstantCurrent(0.0)
     options = RotorRunOptions(t_end_s=10.0, record=False)
     settled = steady_response_rotor(rotor, [150.0], off, options=options)

@@ -21,6 +21,7 @@ mod response_point;
 mod roots;
 pub mod rotor;
 pub mod schedule;
+pub mod segment;
 pub mod simulate;
 mod step_control;
 pub mod tagged;

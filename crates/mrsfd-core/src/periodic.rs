@@ -7,9 +7,34 @@
 //! static position bring the start inside Newton's basin.
 
 use crate::error::{MrsfdError, Result};
-use crate::integrate::{Carry, Segment, SolverStats};
+use crate::integrate::Segment;
+use crate::segment::{self, Carry, SegmentEquations, SolverStats};
 use crate::step_control::StepControl;
 use nalgebra::{DMatrix, DVector};
+
+/// A rotor's equations at constant speed and currents, whose settled orbit `settle` finds.
+pub trait PeriodicEquations: SegmentEquations {
+    /// The rotation speed at t, rad/s (constant over the segment).
+    fn speed_at(&self, t: f64) -> f64;
+
+    /// The size of each state component at speed ω, the units the residual is measured in.
+    fn state_scale(&self, omega: f64) -> Vec<f64>;
+
+    /// How many leading components the orbit solves for; the others are held (the Jeffcott
+    /// rotor's journal on rigid supports).
+    fn orbit_unknowns(&self) -> usize {
+        self.state_len()
+    }
+}
+
+/// A settled orbit of any rotor: its state at the start, the monodromy matrix of the
+/// one-period map there, and the Newton iterations it took.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SettledOrbit<S> {
+    pub state: S,
+    pub monodromy: DMatrix<f64>,
+    pub iterations: usize,
+}
 
 /// Shooting settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,12 +104,11 @@ pub fn settled_state(
     shooting: &Shooting,
     stats: &mut SolverStats,
 ) -> Result<([f64; 6], usize)> {
-    settled_orbit(segment, x_static, t_start, control, shooting, stats)
+    settle(segment, &x_static, t_start, control, shooting, stats)
         .map(|orbit| (orbit.state, orbit.iterations))
 }
 
-/// The periodic orbit of `segment` reached from `start` after `shooting.warm_up_periods`
-/// periods of the flow, with its monodromy matrix.
+/// The periodic orbit of the Jeffcott rotor's `segment` reached from `start` (`settle`).
 pub fn settled_orbit(
     segment: &Segment,
     start: [f64; 6],
@@ -93,22 +117,43 @@ pub fn settled_orbit(
     shooting: &Shooting,
     stats: &mut SolverStats,
 ) -> Result<Orbit> {
+    let orbit = settle(segment, &start, t_start, control, shooting, stats)?;
+    Ok(Orbit {
+        state: orbit.state,
+        monodromy: std::array::from_fn(|i| std::array::from_fn(|j| orbit.monodromy[(i, j)])),
+        iterations: orbit.iterations,
+    })
+}
+
+/// The periodic orbit of `equations` reached from `start` after `shooting.warm_up_periods`
+/// periods of the flow, with its monodromy matrix.
+pub fn settle<E: PeriodicEquations>(
+    equations: &E,
+    start: &E::State,
+    t_start: f64,
+    control: &StepControl,
+    shooting: &Shooting,
+    stats: &mut SolverStats,
+) -> Result<SettledOrbit<E::State>> {
     let mut carry = Carry {
         step_size: 0.0,
         stats: *stats,
     };
-    let mut result = shoot(segment, start, t_start, control, shooting, &mut carry);
+    let mut result = shoot(equations, start, t_start, control, shooting, &mut carry);
     if let Err(MrsfdError::PeriodicOrbit { .. }) = result {
         // Where the map's residual stalls at the integration noise (a very lightly damped
         // orbit, multipliers within 1e-3 of the unit circle), flows 100× tighter are
         // smooth enough; only the orbits that failed pay for them.
-        let fine = StepControl {
-            rtol: (control.rtol / 100.0).max(1e-14),
-            atol_m: control.atol_m / 100.0,
-            ..*control
-        };
         let first = carry.stats;
-        result = shoot(segment, start, t_start, &fine, shooting, &mut carry).map(|orbit| Orbit {
+        result = shoot(
+            equations,
+            start,
+            t_start,
+            &finer(control),
+            shooting,
+            &mut carry,
+        )
+        .map(|orbit| SettledOrbit {
             iterations: orbit.iterations + shooting.max_iterations,
             ..orbit
         });
@@ -120,34 +165,45 @@ pub fn settled_orbit(
     result
 }
 
-fn shoot(
-    segment: &Segment,
-    start: [f64; 6],
+/// The flows' control for an orbit the run's own tolerances cannot settle.
+fn finer(control: &StepControl) -> StepControl {
+    StepControl {
+        rtol: (control.rtol / 100.0).max(1e-14),
+        atol_m: control.atol_m / 100.0,
+        ..*control
+    }
+}
+
+fn shoot<E: PeriodicEquations>(
+    equations: &E,
+    start: &E::State,
     t_start: f64,
     control: &StepControl,
     shooting: &Shooting,
     carry: &mut Carry,
-) -> Result<Orbit> {
-    let omega = segment.speed.at(t_start).speed;
-    let period = 2.0 * std::f64::consts::PI / omega;
-    let scale = segment.dynamics.state_scale(omega);
+) -> Result<SettledOrbit<E::State>> {
+    let omega = equations.speed_at(t_start);
+    let period = 2.0 * std::f64::consts::PI / omega.abs();
+    let scale = equations.state_scale(omega);
     carry.step_size = period / 50.0;
     let fail = |reason: String| MrsfdError::PeriodicOrbit {
         speed_rad_s: omega,
         reason,
     };
 
-    // Rigid supports hold the journal: only the disc states are unknown.
-    let active = if segment.dynamics.is_rigid() { 4 } else { 6 };
+    let active = equations.orbit_unknowns();
+    let len = equations.state_len();
     let t_a = t_start - period;
     let warm = shooting.warm_up_periods as f64 * period;
     let mut x = if warm > 0.0 {
-        segment.integrate(control, (t_a - warm, t_a), start, carry, &mut |_| Ok(()))?
+        let span = (t_a - warm, t_a);
+        segment::integrate(equations, control, span, start, carry, &mut |_| Ok(()))?
     } else {
-        start
+        start.clone()
     };
-    let mut map = |x: [f64; 6]| segment.flow_with_monodromy(control, (t_a, t_start), x, carry);
-    let norm = |r: &[f64; 6]| {
+    let mut map =
+        |x: &E::State| segment::flow_with_monodromy(equations, control, (t_a, t_start), x, carry);
+    let norm = |r: &[f64]| {
         r.iter()
             .zip(scale.iter())
             .map(|(a, s)| (a / s).abs())
@@ -155,29 +211,36 @@ fn shoot(
     };
     // The map is only as smooth as the integration: ask no more than that.
     let tolerance = (100.0 * control.rtol).max(1e-9);
-    let residual = |fx: &[f64; 6], x: &[f64; 6]| {
-        let mut r = [0.0; 6];
-        for i in 0..6 {
-            r[i] = fx[i] - x[i];
-        }
-        r
+    let residual = |fx: &E::State, x: &E::State| -> Vec<f64> {
+        fx.as_ref()
+            .iter()
+            .zip(x.as_ref())
+            .map(|(a, b)| a - b)
+            .collect()
     };
-    let (fx, mut monodromy) = map(x)?;
+    let (fx, mut monodromy) = map(&x)?;
     let mut r = residual(&fx, &x);
     let mut iterations = 0;
     // Newton on x ↦ φ(x) − x, whose Jacobian is Φ − I (docs/theory/frequency-response.md §2).
-    let newton_step = |monodromy: &[[f64; 6]; 6], r: &[f64; 6]| -> Result<[f64; 6]> {
+    let newton_step = |monodromy: &DMatrix<f64>, r: &[f64]| -> Result<Vec<f64>> {
         let jac = DMatrix::<f64>::from_fn(active, active, |i, j| {
-            monodromy[i][j] - if i == j { 1.0 } else { 0.0 }
+            monodromy[(i, j)] - if i == j { 1.0 } else { 0.0 }
         });
         let rhs = -DVector::<f64>::from_column_slice(&r[..active]);
         let reduced = jac
             .lu()
             .solve(&rhs)
             .ok_or_else(|| fail("singular shooting Jacobian (orbit not isolated)".into()))?;
-        let mut step = [0.0; 6];
+        let mut step = vec![0.0; len];
         step[..active].copy_from_slice(reduced.as_slice());
         Ok(step)
+    };
+    let moved = |x: &E::State, step: &[f64], lambda: f64| {
+        let mut xn = x.clone();
+        for (v, s) in xn.as_mut().iter_mut().zip(step) {
+            *v += lambda * s;
+        }
+        xn
     };
     loop {
         if norm(&r) <= tolerance {
@@ -187,12 +250,12 @@ fn shoot(
             let mut state = x;
             if let Ok(step) = newton_step(&monodromy, &r) {
                 if step.iter().all(|v| v.is_finite()) {
-                    for i in 0..6 {
-                        state[i] += step[i];
+                    for (v, s) in state.as_mut().iter_mut().zip(&step) {
+                        *v += s;
                     }
                 }
             }
-            return Ok(Orbit {
+            return Ok(SettledOrbit {
                 state,
                 monodromy,
                 iterations,
@@ -210,14 +273,11 @@ fn shoot(
         // Damped update: halve the Newton step until the residual decreases.
         let mut lambda = 1.0;
         loop {
-            let mut xn = x;
-            for i in 0..6 {
-                xn[i] += lambda * step[i];
-            }
+            let xn = moved(&x, &step, lambda);
             // A full step can leave the clearance (or the journal solve's reach) even when the
             // orbit does not: that trial failed, not the orbit; a shorter step is tried. Other
             // failures (a step budget, a cancel) are the run's and end it.
-            let (fxn, mn) = match map(xn) {
+            let (fxn, mn) = match map(&xn) {
                 Ok(flow) => flow,
                 Err(
                     e @ (MrsfdError::Contact { .. }
@@ -238,6 +298,25 @@ fn shoot(
                 break;
             }
             lambda *= 0.5;
+        }
+    }
+}
+
+impl PeriodicEquations for Segment<'_> {
+    fn speed_at(&self, t: f64) -> f64 {
+        self.speed.at(t).speed
+    }
+
+    fn state_scale(&self, omega: f64) -> Vec<f64> {
+        self.dynamics.state_scale(omega).to_vec()
+    }
+
+    /// Rigid supports hold the journal: only the disc states are unknown.
+    fn orbit_unknowns(&self) -> usize {
+        if self.dynamics.is_rigid() {
+            4
+        } else {
+            6
         }
     }
 }

@@ -598,9 +598,10 @@ fn journal_at_the_ring_is_a_contact() {
 
 /// The article's Jeffcott rotor through the general model with a massless journal (§16.6)
 /// and a settled start (§16.7) gives the core's R (default options: the settled orbit at the
-/// first breakpoint, ψ = 240°) within 2e-4 μm (README: 0.001 μm; measured 4.0e-8, 1.3e-5,
-/// 2.0e-5, 3.3e-7 μm) at 1 A, 0 A, the sudden switch-off at 10.67 s and the drop (10.5 s,
-/// 0.6 s); and its settled state is the core's shooting solution.
+/// first breakpoint, ψ = 240°) within 2e-4 μm (README: 0.001 μm; measured −3.1e-7, −4.7e-6,
+/// +4.1e-6, +5.1e-8 μm; before the shooting was shared, 4.0e-8, 1.3e-5, 2.0e-5, 3.3e-7 μm) at
+/// 1 A, 0 A, the sudden switch-off at 10.67 s and the drop (10.5 s, 0.6 s); and its settled
+/// state is the core's shooting solution.
 #[test]
 fn jeffcott_rotor_through_the_general_model() {
     let drop = |t: f64, dt: f64| CurrentSchedule::LinearRamp {
@@ -883,7 +884,8 @@ fn a_batch_is_its_runs() {
 }
 
 /// The general rotor's frequency response (§18) of the Jeffcott rotor equals the core's
-/// (shooting with continuation, rotor.md) where the orbit is unique (1 A).
+/// (shooting with continuation, rotor.md) where the orbit is unique (1 A): its R, its Floquet
+/// multipliers and its stability.
 #[test]
 fn steady_response_is_the_cores_frequency_response() {
     let rotor = jeffcott_general(0.0, FilmModel::Biviscous);
@@ -906,6 +908,28 @@ fn steady_response_is_the_cores_frequency_response() {
             "{} rad/s: {a} against {b}",
             g.speed_rad_s
         );
+        // The same orbit of the same map: the same Floquet multipliers (the general state
+        // orders the coordinates differently; the eigenvalues do not see it). By modulus, as
+        // the two monodromies come from flows at different tolerances.
+        let moduli = |m: &[(f64, f64)]| {
+            let mut r: Vec<f64> = m.iter().map(|(re, im)| re.hypot(*im)).collect();
+            r.sort_by(|x, y| y.total_cmp(x));
+            r
+        };
+        let (mg, mc) = (
+            moduli(g.floquet_multipliers.as_ref().unwrap()),
+            moduli(&c.floquet_multipliers),
+        );
+        println!("   |μ| general {mg:.6?}\n   |μ| core    {mc:.6?}");
+        assert_eq!(mg.len(), mc.len());
+        for (x, y) in mg.iter().zip(&mc) {
+            assert!(
+                (x - y).abs() < 1e-5,
+                "{} rad/s: |μ| {mg:?} against {mc:?}",
+                g.speed_rad_s
+            );
+        }
+        assert_eq!(g.stable(), Some(c.stable));
     }
 }
 

@@ -34,7 +34,7 @@ const DAMPER_KEYS: [&str; 5] = [
     "fluid",
     "current",
 ];
-const OPTION_KEYS: [&str; 13] = [
+const OPTION_KEYS: [&str; 14] = [
     "start_time_s",
     "t_end_s",
     "window_s",
@@ -48,6 +48,7 @@ const OPTION_KEYS: [&str; 13] = [
     "arc_points",
     "edge_points",
     "initial_state",
+    "shooting_iterations",
 ];
 
 /// An `InvalidInputError` of a part read with the Jeffcott readers ("invalid damper.x: …")
@@ -225,6 +226,9 @@ fn options_from(
     }
     if let Some(v) = s.f64_opt("atol_m")? {
         o.control.atol_m = v;
+    }
+    if s.get_opt("shooting_iterations")?.is_some() {
+        o.shooting.max_iterations = index_from(&s, "shooting_iterations")?;
     }
     if s.get_opt("max_steps")?.is_some() {
         o.control.max_steps = index_from(&s, "max_steps")?;
@@ -508,7 +512,8 @@ pub fn general_run_batch<'py>(
 
 /// The nonlinear frequency response (multi-dof.md §18): at each speed, the settled orbit under
 /// `current` held at its value at the start time, over one period: a dict per speed with
-/// `speed_rad_s`, `outputs_max_radial_displacement_m`, `min_film_thickness_m`, or
+/// `speed_rad_s`, `outputs_max_radial_displacement_m`, `min_film_thickness_m`,
+/// `floquet_multipliers` and `stable` (None from rest), or
 /// {"speed_rad_s", "error", "kind"} where it did not settle. Ctrl-C raises `Interrupted`.
 #[pyfunction]
 #[pyo3(signature = (rotor, speeds_rad_s, current, options=None, cancel=None))]
@@ -545,10 +550,12 @@ pub fn general_steady_response<'py>(
                 Ok(orbit) => {
                     let d = PyDict::new(py);
                     d.set_item("speed_rad_s", w)?;
+                    d.set_item("stable", orbit.stable())?;
                     d.set_item("outputs_max_radial_displacement_m", orbit.max_radial_m)?;
                     let films: Vec<f64> =
                         orbit.min_film_thickness.iter().map(|e| e.value).collect();
                     d.set_item("min_film_thickness_m", films)?;
+                    d.set_item("floquet_multipliers", orbit.floquet_multipliers)?;
                     d
                 }
                 Err(e) => {

@@ -34,13 +34,15 @@ def steady_response_rotor(
     cancel: _core.CancelToken | None = None,
 ) -> pd.DataFrame:
     """One row per speed: ``speed_rad_s``, ``R_um`` (the largest over the output nodes),
-    ``R_<node>_um`` per output node, ``min_film_<node>_um`` per damper node, ``status``
-    ("ok" or the error). ``current`` (default 1 A) is held at its value at
-    ``options.start_time_s`` (default 0 s). ``options.initial`` "settled" (the default) is
-    the settled orbit (§16.7); "rest", the advice of a settling that fails, is the last
-    period of a run from rest at the speed up to ``options.t_end_s`` (not checked to
-    repeat: give the structure time to ring down). Ctrl-C (or ``cancel``) raises
-    ``mrsfd.Interrupted`` whose ``partial`` is the table of the speeds that finished."""
+    ``R_<node>_um`` per output node, ``min_film_<node>_um`` per damper node,
+    ``spectral_radius`` (the largest |Floquet multiplier| of the settled orbit) and ``stable``
+    (it below 1; None from rest), ``status`` ("ok" or the error). ``current`` (default 1 A)
+    is held at its value at ``options.start_time_s`` (default 0 s). ``options.initial``
+    "settled" (the default) is the settled orbit (§16.7); "rest", the advice of a settling
+    that fails, is the last period of a run from rest at the speed up to
+    ``options.t_end_s`` (not checked to repeat: give the structure time to ring down).
+    Ctrl-C (or ``cancel``) raises ``mrsfd.Interrupted`` whose ``partial`` is the table of the
+    speeds that finished."""
     _of_type("rotor", rotor, RotorModel)
     current = ConstantCurrent(1.0) if current is None else current
     _of_type("current", current, CurrentSchedule)
@@ -72,6 +74,8 @@ def _table(rotor: RotorModel, raw: list[dict[str, Any]]) -> pd.DataFrame:
             row["R_um"] = math.nan
             row.update({f"R_{k}_um": math.nan for k in outputs})
             row.update({f"min_film_{k}_um": math.nan for k in dampers})
+            row["spectral_radius"] = math.nan
+            row["stable"] = None
             row["status"] = f"{point['kind']}: {point['error']}"
         else:
             r = point["outputs_max_radial_displacement_m"]
@@ -79,6 +83,13 @@ def _table(rotor: RotorModel, raw: list[dict[str, Any]]) -> pd.DataFrame:
             row.update({f"R_{k}_um": v * _UM for k, v in zip(outputs, r, strict=True)})
             films = point["min_film_thickness_m"]
             row.update({f"min_film_{k}_um": v * _UM for k, v in zip(dampers, films, strict=True)})
+            multipliers = point.get("floquet_multipliers")
+            # The largest |μ| of the orbit's monodromy (docs/theory/multi-dof.md §18); none for
+            # the last period of a run from rest, which is not shown to repeat.
+            row["spectral_radius"] = (
+                max(math.hypot(re, im) for re, im in multipliers) if multipliers else math.nan
+            )
+            row["stable"] = point.get("stable")
             row["status"] = "ok"
         rows.append(row)
     return pd.DataFrame(rows)

@@ -36,12 +36,13 @@ class RotorRunOptions:
     ``start_time_s`` None starts at the speed ramp's start (0 for other schedules);
     ``initial`` "settled" (the settled orbit at the start speed and currents, §16.7; the
     default, as the Jeffcott core's) or "rest" (the static position, §16.4: a structure with
-    little damping of its own still rings from it long after). ``rtol`` and ``atol_m`` go
-    together: the settled start's tolerance is 100 × ``rtol`` of the clearance (at least
-    1e-9), its flows run at ``atol_m`` / 100, so an ``rtol`` tightened alone meets the flows'
-    noise (rtol 1e-12 with the default atol_m: Newton stalls at 2.9e-9 at 150 rad/s on a
-    six-element rotor; with atol_m 1e-15 it settles); tighten ``atol_m`` with it, to about
-    ``rtol`` × the clearance.
+    little damping of its own still rings from it long after). The settled start is the
+    shooting every rotor shares (docs/theory/frequency-response.md §2): Newton on the period
+    map with its exact monodromy, done when the residual is below 100 × ``rtol`` of the
+    clearance (at least 1e-9), its flows at the run's ``rtol`` and ``atol_m`` (100× tighter
+    if Newton stalls at their noise); ``shooting_iterations`` caps its Newton iterations
+    (None: 20, then as many again with the tighter flows). Tighten ``atol_m`` with ``rtol``,
+    to about ``rtol`` × the clearance.
     """
 
     unbalance_phase_deg: float = 0.0
@@ -55,6 +56,7 @@ class RotorRunOptions:
     max_steps: int | None = None
     arc_points: int | None = None
     edge_points: int | None = None
+    shooting_iterations: int | None = None
     #: Keep the time histories (every coordinate at every step).
     record: bool = True
 
@@ -64,7 +66,7 @@ class RotorRunOptions:
         for name in ("start_time_s", "rtol", "atol_m"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, _as_float(name, getattr(self, name)))
-        for name in ("output", "max_steps", "arc_points", "edge_points"):
+        for name in ("output", "max_steps", "arc_points", "edge_points", "shooting_iterations"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, _as_int(name, getattr(self, name)))
         if self.window_s is not None:
@@ -92,7 +94,15 @@ class RotorRunOptions:
             "record": self.record,
             "start_time_s": _start(self.start_time_s, speed),
         }
-        for name in ("window_s", "rtol", "atol_m", "max_steps", "arc_points", "edge_points"):
+        for name in (
+            "window_s",
+            "rtol",
+            "atol_m",
+            "max_steps",
+            "arc_points",
+            "edge_points",
+            "shooting_iterations",
+        ):
             if getattr(self, name) is not None:
                 out[name] = getattr(self, name)
         if self.output is not None:

@@ -4,7 +4,8 @@
 //! (the same phase and the same currents at the start) share one settled start (§16.7).
 
 use super::model::GeneralRotor;
-use super::run::{run_up, settled_state, GeneralInitial, GeneralRun, RunUpOptions};
+use super::run::{run_up, GeneralInitial, GeneralRun, RunUpOptions};
+use super::settled::settled_state;
 use crate::error::Result;
 use crate::schedule::{piece_index, CurrentSchedule, SpeedSchedule};
 use rayon::prelude::*;

@@ -11,6 +11,7 @@
 //! - `model.rs`: the rotor (structure, stations, dampers, unbalances, gravity), validated.
 //! - `equations.rs`: the first-order equations, their analytic Jacobian, the static state.
 //! - `run.rs`: the run-up (segments between breakpoints, BDF, R on the dense output).
+//! - `settled.rs`: the settled start (the shooting every rotor shares, periodic.rs).
 //! - `batch.rs`: many run-ups (schedules, phases) in parallel.
 //! - `response.rs`: the nonlinear frequency response (settled orbits at constant speeds).
 //! - `stations.rs`: an FE rotor with dampers at nodes made into a general rotor (reduced or not).
@@ -20,13 +21,12 @@ pub mod equations;
 pub mod model;
 pub mod response;
 pub mod run;
+mod settled;
 pub mod stations;
 
 pub use batch::{run_up_batch, GeneralCase};
 pub use equations::Equations;
 pub use model::{GeneralDamper, GeneralRotor, RotorUnbalance, Station};
 pub use response::{steady_response, steady_response_from, SteadyOrbit};
-pub use run::{
-    run_up, GeneralHistory, GeneralInitial, GeneralRun, RunStats, RunUpOptions, Settling,
-};
+pub use run::{run_up, GeneralHistory, GeneralInitial, GeneralRun, RunStats, RunUpOptions};
 pub use stations::{AssembledRotor, DamperStation, RotorOnDampers};

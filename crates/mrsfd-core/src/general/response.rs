@@ -4,7 +4,9 @@
 
 use super::model::GeneralRotor;
 use super::run::{run_up, GeneralInitial, RunUpOptions};
+use super::settled::settled_orbit;
 use crate::error::{within, Result};
+use crate::periodic::spectral_radius;
 use crate::schedule::{piece_index, CurrentSchedule, SpeedSchedule};
 use crate::simulate::Extremum;
 use rayon::prelude::*;
@@ -17,11 +19,25 @@ pub struct SteadyOrbit {
     pub max_radial_m: Vec<f64>,
     /// Per damper, c − |r_D| at its smallest over the period.
     pub min_film_thickness: Vec<Extremum>,
+    /// Eigenvalues (re, im) of the settled orbit's monodromy matrix; None for the last period
+    /// of a run from rest, which is not shown to repeat.
+    pub floquet_multipliers: Option<Vec<(f64, f64)>>,
+}
+
+impl SteadyOrbit {
+    /// Every multiplier inside the unit circle: the orbit attracts its neighbours. None
+    /// without multipliers.
+    pub fn stable(&self) -> Option<bool> {
+        self.floquet_multipliers
+            .as_ref()
+            .map(|m| spectral_radius(m) < 1.0)
+    }
 }
 
 /// The settled orbit at every speed of `speeds_rad_s` (in parallel), under `current` (held at
-/// its value at `options.start_time_s` for dampers without their own), as the speed's own
-/// result: one speed that does not settle does not lose the others.
+/// its value at `options.start_time_s` for dampers without their own), with its Floquet
+/// multipliers, as the speed's own result: one speed that does not settle does not lose the
+/// others.
 /// (`options.initial` is not read: see `steady_response_from`.)
 pub fn steady_response(
     rotor: &GeneralRotor,
@@ -94,6 +110,29 @@ pub fn steady_response_from(
                 true => (GeneralInitial::Rest, start, None),
                 false => (GeneralInitial::Settled, start, None),
             };
+            // The settled orbit with its monodromy: its multipliers say whether it is stable.
+            let (initial, multipliers) = match initial {
+                GeneralInitial::Settled => {
+                    let orbit = settled_orbit(
+                        rotor,
+                        &speed,
+                        current,
+                        &RunUpOptions {
+                            start_time_s: start,
+                            ..options.clone()
+                        },
+                        true,
+                    )?;
+                    let multipliers = orbit
+                        .monodromy
+                        .complex_eigenvalues()
+                        .iter()
+                        .map(|c| (c.re, c.im))
+                        .collect::<Vec<_>>();
+                    (GeneralInitial::State(orbit.state.into()), Some(multipliers))
+                }
+                other => (other, None),
+            };
             let run = run_up(
                 held.as_ref().unwrap_or(rotor),
                 &speed,
@@ -111,6 +150,7 @@ pub fn steady_response_from(
                 speed_rad_s,
                 max_radial_m: run.outputs_max_radial_run.iter().map(|e| e.value).collect(),
                 min_film_thickness: run.min_film_thickness,
+                floquet_multipliers: multipliers,
             })
         })
         .collect()

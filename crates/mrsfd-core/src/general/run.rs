@@ -9,22 +9,18 @@ use crate::cancel::Cancel;
 use crate::dynamics::Counters;
 use crate::error::{finite, MrsfdError, Result};
 use crate::film::FilmQuadrature;
-use crate::integrate::{with_time, SolverStats};
+use crate::periodic::Shooting;
 use crate::roots::falling_zero;
 use crate::schedule::{
     piece_index, speed_at, time_in_range, CurrentPiece, CurrentSchedule, SpeedPiece, SpeedSchedule,
 };
+use crate::segment::{
+    self, solver_error, with_time, Carry, SegmentEquations, SolverStats, StepView,
+};
 use crate::simulate::{merge_close_times, Extremum};
 use crate::step_control::{Method, StepControl};
-use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use nalgebra::{DMatrix, DVector};
-use rayon::prelude::*;
-use std::cell::{Cell, RefCell};
-
-type Mat = NalgebraMat<f64>;
-type Lu = NalgebraLU<f64>;
-/// A Jacobian of the first-order equations and the (t, x) it belongs to.
-type JacobianAt = (f64, Vec<f64>, DMatrix<f64>);
+use std::cell::Cell;
 
 /// How the run begins.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,29 +33,6 @@ pub enum GeneralInitial {
     /// On the settled orbit at the start: the speed and every current held at their values
     /// then, run period after period from rest until the orbit repeats (§16.7).
     Settled,
-}
-
-/// How a `Settled` start settles (§16.7): up to `warm_up_periods` periods of the flow, done
-/// when the state's change over one period (scaled by the smallest clearance for positions
-/// and clearance × ω for velocities), extrapolated to the fixed point with the observed
-/// contraction, is below `tolerance`; else Newton on the period map, done when its step is.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Settling {
-    /// None: 100 × the run's rtol (at least 1e-9), the Jeffcott core's shooting tolerance
-    /// (periodic.rs): the period map is only as smooth as the integration.
-    pub tolerance: Option<f64>,
-    pub warm_up_periods: usize,
-    pub max_iterations: usize,
-}
-
-impl Default for Settling {
-    fn default() -> Self {
-        Settling {
-            tolerance: None,
-            warm_up_periods: 40,
-            max_iterations: 12,
-        }
-    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -75,7 +48,8 @@ pub struct RunUpOptions {
     /// velocities).
     pub control: StepControl,
     pub quadrature: FilmQuadrature,
-    pub settling: Settling,
+    /// How a `Settled` start is shot for (periodic.rs).
+    pub shooting: Shooting,
     /// The first step of the first segment, s (None: 10 μs); a run continued from another's
     /// end starts with that run's `last_step_s`.
     pub first_step_s: Option<f64>,
@@ -93,7 +67,7 @@ impl Default for RunUpOptions {
             output: 0,
             control: StepControl::default(),
             quadrature: FilmQuadrature::default(),
-            settling: Settling::default(),
+            shooting: Shooting::default(),
             first_step_s: None,
             record: false,
             cancel: Cancel::default(),
@@ -164,13 +138,14 @@ fn radius_and_rate(s: [f64; 4]) -> (f64, f64) {
 }
 
 /// Everything fixed over one segment.
-struct Segment<'a> {
-    eq: &'a Equations,
-    speed: SpeedPiece,
-    currents: Vec<CurrentPiece>,
-    counters: &'a Counters,
+pub(super) struct Segment<'a> {
+    pub(super) eq: &'a Equations,
+    pub(super) speed: SpeedPiece,
+    pub(super) currents: Vec<CurrentPiece>,
+    pub(super) counters: &'a Counters,
     /// Analytic Jacobians formed (one per (t, x) diffsol asks at).
-    jacobians: &'a Cell<u64>,
+    pub(super) jacobians: &'a Cell<u64>,
+    pub(super) cancel: &'a Cancel,
 }
 
 impl Segment<'_> {
@@ -181,53 +156,45 @@ impl Segment<'_> {
             .expand(x, self.speed.at(t), current, self.counters)
             .map_err(|e| with_time(e, t))
     }
+}
 
-    fn rhs(&self, x: &[f64], t: f64, out: &mut [f64], failure: &RefCell<Option<MrsfdError>>) {
-        if !x.iter().all(|v| v.is_finite()) {
-            out.fill(f64::NAN);
-            return;
-        }
-        let r = self.speed.at(t);
-        let current = |d: usize| self.currents[d].at(t);
-        if let Err(e) = self.eq.derivative(x, r, current, out, self.counters) {
-            out.fill(f64::NAN);
-            *failure.borrow_mut() = Some(with_time(e, t));
-        }
+impl SegmentEquations for Segment<'_> {
+    type State = Vec<f64>;
+    type Jacobian = DMatrix<f64>;
+
+    fn state_len(&self) -> usize {
+        self.eq.state_len()
     }
 
-    fn jacobian_product(
-        &self,
-        x: &[f64],
-        t: f64,
-        v: &[f64],
-        y: &mut [f64],
-        cache: &RefCell<Option<JacobianAt>>,
-        failure: &RefCell<Option<MrsfdError>>,
-    ) {
-        if !x.iter().all(|v| v.is_finite()) {
-            y.fill(f64::NAN);
-            return;
-        }
-        let mut cached = cache.borrow_mut();
-        let fresh = !matches!(&*cached, Some((tc, xc, _)) if *tc == t && xc.as_slice() == x);
-        if fresh {
-            let current = |d: usize| self.currents[d].at(t);
-            match self
-                .eq
-                .jacobian(x, self.speed.at(t), current, self.counters)
-            {
-                Ok(j) => {
-                    self.jacobians.set(self.jacobians.get() + 1);
-                    *cached = Some((t, x.to_vec(), j));
-                }
-                Err(e) => {
-                    *failure.borrow_mut() = Some(with_time(e, t));
-                    y.fill(f64::NAN);
-                    return;
-                }
-            }
-        }
-        let j = &cached.as_ref().expect("just filled").2;
+    fn state_from(&self, value: impl Fn(usize) -> f64) -> Vec<f64> {
+        (0..self.eq.state_len()).map(value).collect()
+    }
+
+    /// atol on displacements, atol ω on velocities, as the Jeffcott rotor's.
+    fn absolute_tolerance(&self, atol_m: f64, t0: f64) -> Vec<f64> {
+        let n = self.eq.dof_count();
+        let omega_ref = self.speed.at(t0).speed.abs().max(1.0);
+        (0..self.eq.state_len())
+            .map(|i| if i < n { atol_m } else { atol_m * omega_ref })
+            .collect()
+    }
+
+    fn derivative(&self, t: f64, x: &[f64], out: &mut [f64]) -> Result<()> {
+        let current = |d: usize| self.currents[d].at(t);
+        self.eq
+            .derivative(x, self.speed.at(t), current, out, self.counters)
+    }
+
+    fn jacobian(&self, t: f64, x: &[f64]) -> Result<DMatrix<f64>> {
+        let current = |d: usize| self.currents[d].at(t);
+        let j = self
+            .eq
+            .jacobian(x, self.speed.at(t), current, self.counters)?;
+        self.jacobians.set(self.jacobians.get() + 1);
+        Ok(j)
+    }
+
+    fn apply_jacobian(j: &DMatrix<f64>, v: &[f64], y: &mut [f64]) {
         // y = Σ_k v_k J[:, k]: diffsol asks for one unit column at a time.
         y.fill(0.0);
         for (k, &vk) in v.iter().enumerate() {
@@ -238,16 +205,50 @@ impl Segment<'_> {
             }
         }
     }
-}
 
-fn read(y: &impl Vector<T = f64>, len: usize) -> Vec<f64> {
-    (0..len).map(|i| y.get_index(i)).collect()
-}
+    fn cancel(&self) -> &Cancel {
+        self.cancel
+    }
 
-fn solver_error(t: f64, e: impl std::fmt::Display) -> MrsfdError {
-    MrsfdError::Solver {
-        time_s: t,
-        reason: e.to_string(),
+    fn diverged(&self, t: f64, what: String, _t_prev: f64, _x_prev: &Vec<f64>) -> MrsfdError {
+        solver_error(t, what)
+    }
+
+    fn step_failure(
+        &self,
+        cause: Option<MrsfdError>,
+        e: String,
+        t_prev: f64,
+        x_prev: &Vec<f64>,
+    ) -> MrsfdError {
+        match cause {
+            // A trial beyond the ring from a journal close to it: the contact is where the run
+            // last was.
+            Some(MrsfdError::Contact { clearance_m, .. }) => {
+                let at = |term: &super::equations::DamperTerm| {
+                    [x_prev[term.journal.y], x_prev[term.journal.z]]
+                };
+                let near = self.eq.dampers.iter().find(|term| {
+                    let j = at(term);
+                    j[0].hypot(j[1]) >= 0.9 * term.clearance
+                });
+                match near {
+                    Some(term) => {
+                        let j = at(term);
+                        MrsfdError::Contact {
+                            time_s: t_prev,
+                            y_d_m: j[0],
+                            z_d_m: j[1],
+                            radius_m: j[0].hypot(j[1]),
+                            clearance_m,
+                        }
+                    }
+                    None => solver_error(t_prev, e),
+                }
+            }
+            Some(other) => other,
+            None => solver_error(t_prev, e),
+        }
     }
 }
 
@@ -299,7 +300,7 @@ pub fn run_up(
     }
     let x0: Vec<f64> = match &options.initial {
         GeneralInitial::Rest => eq.at_rest(eq.static_position()),
-        GeneralInitial::Settled => settled_state(rotor, speed, current, options)?,
+        GeneralInitial::Settled => super::settled::settled_state(rotor, speed, current, options)?,
         GeneralInitial::State(x) => {
             if x.len() != ns {
                 return Err(MrsfdError::invalid(
@@ -390,6 +391,7 @@ pub fn run_up(
             .collect(),
         counters: &counters,
         jacobians: &jacobians,
+        cancel: &options.cancel,
     };
     let x0_full = segment_at(0.5 * (times[0] + times[1])).expand(&x0, start)?;
     for (d, term) in eq.dampers.iter().enumerate() {
@@ -423,81 +425,18 @@ pub fn run_up(
                 p.offer(out_radius(k, &x_full).0, a);
             }
         }
-        options.cancel.check(a)?;
-        let omega_ref = seg.speed.at(a).speed.abs().max(1.0);
-        let atol: Vec<f64> = (0..ns)
-            .map(|i| {
-                if i < n {
-                    options.control.atol_m
-                } else {
-                    options.control.atol_m * omega_ref
-                }
-            })
-            .collect();
-        let failure = RefCell::new(None);
-        let cache: RefCell<Option<JacobianAt>> = RefCell::new(None);
-        let rhs = |xs: &[f64], _p: &[f64], t: f64, y: &mut [f64]| seg.rhs(xs, t, y, &failure);
-        let jvp = |xs: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
-            seg.jacobian_product(xs, t, v, y, &cache, &failure)
+        let mut carry = Carry {
+            step_size: h0,
+            stats: stats.solver,
         };
-        let xa = x.clone();
-        let mut problem = OdeBuilder::<Mat>::new()
-            .t0(a)
-            .h0(h0.min(b - a))
-            .rtol(options.control.rtol)
-            .atol(atol)
-            .rhs_implicit(rhs, jvp)
-            .init(move |_p, _t, y| y.copy_from_slice(&xa), ns)
-            .build()
-            .map_err(|e| solver_error(a, e))?;
-        problem.ode_options.max_number_timesteps = usize::MAX;
-        let mut solver = problem.bdf::<Lu>().map_err(|e| solver_error(a, e))?;
-        solver.set_stop_time(b).map_err(|e| solver_error(a, e))?;
-        let (mut t_prev, mut x_prev) = (a, x_full.clone());
-        let mut taken = 0u64;
-        loop {
-            let reason = match solver.step() {
-                Ok(reason) => reason,
-                Err(e) => {
-                    let cause = failure.borrow_mut().take();
-                    return Err(match cause {
-                        // A trial beyond the ring from a journal close to it: the contact is
-                        // where the run last was.
-                        Some(MrsfdError::Contact { clearance_m, .. }) => {
-                            let near = eq.dampers.iter().enumerate().find(|(d, term)| {
-                                radius_and_rate(eq.journal(*d, &x_prev)).0 >= 0.9 * term.clearance
-                            });
-                            match near {
-                                Some((d, _)) => {
-                                    let j = eq.journal(d, &x_prev);
-                                    MrsfdError::Contact {
-                                        time_s: t_prev,
-                                        y_d_m: j[0],
-                                        z_d_m: j[1],
-                                        radius_m: j[0].hypot(j[1]),
-                                        clearance_m,
-                                    }
-                                }
-                                None => solver_error(t_prev, e),
-                            }
-                        }
-                        Some(other) => other,
-                        None => solver_error(t_prev, e),
-                    });
-                }
-            };
-            let t = solver.state().t;
-            let xb_raw = read(solver.state().y, ns);
-            if !xb_raw.iter().all(|v| v.is_finite()) {
-                return Err(solver_error(t, "the state became non-finite"));
-            }
-            let xb = seg.expand(&xb_raw, t)?;
+        let mut x_prev = x_full.clone();
+        let mut observe = |view: &StepView<Vec<f64>>| -> Result<()> {
+            let t = view.t;
+            let (t_prev, seg) = (view.t_prev, &seg);
+            let xb = seg.expand(&(view.state_at)(t), t)?;
             let state_at = |tq: f64| -> Vec<f64> {
-                solver
-                    .interpolate(tq)
-                    .ok()
-                    .and_then(|v| seg.expand(&read(&v, ns), tq).ok())
-                    .unwrap_or_else(|| vec![f64::NAN; 2 * n])
+                seg.expand(&(view.state_at)(tq), tq)
+                    .unwrap_or_else(|_| vec![f64::NAN; 2 * n])
             };
             // The output: its end value, and an interior maximum where its rate falls through 0.
             for k in 0..outputs {
@@ -548,30 +487,12 @@ pub fn run_up(
                 }
             }
             record(&mut history, t, &xb);
-            options.cancel.check(t)?;
-            failure.borrow_mut().take();
-            (t_prev, x_prev) = (t, xb);
-            taken += 1;
-            if matches!(reason, OdeSolverStopReason::TstopReached) {
-                break;
-            }
-            if stats.solver.steps + taken >= options.control.max_steps as u64 {
-                return Err(MrsfdError::Solver {
-                    time_s: t,
-                    reason: format!("max_steps = {} reached", options.control.max_steps),
-                });
-            }
-        }
-        let s = solver.get_statistics();
-        stats.solver.add(&SolverStats {
-            steps: s.number_of_steps as u64,
-            rejected_steps: s.number_of_error_test_failures as u64,
-            jacobian_evaluations: s.number_of_linear_solver_setups as u64,
-            nonlinear_failures: s.number_of_nonlinear_solver_fails as u64,
-        });
-        h0 = solver.state().h.abs();
-        x = read(solver.state().y, ns);
+            x_prev = xb;
+            Ok(())
+        };
+        x = segment::integrate(&seg, &options.control, (a, b), &x, &mut carry, &mut observe)?;
         x_full = x_prev;
+        (h0, stats.solver) = (carry.step_size, carry.stats);
     }
     stats.rhs_evaluations = counters.rhs.get();
     stats.film_force_evaluations = counters.film.get();
@@ -597,204 +518,5 @@ pub fn run_up(
         history,
         stats,
         last_step_s: h0,
-    })
-}
-
-/// The state on the settled orbit at the start (§16.7): the rotor at the start's speed ω₀
-/// and currents, from rest, one period P = 2π/ω₀ after another until the state repeats. The
-/// change over a period falls by a ratio ρ per period; the distance left to the fixed point is
-/// about |Δ| ρ / (1 − ρ), and that is what must fall below the tolerance.
-pub(crate) fn settled_state(
-    rotor: &GeneralRotor,
-    speed: &SpeedSchedule,
-    current: &CurrentSchedule,
-    options: &RunUpOptions,
-) -> Result<Vec<f64>> {
-    let eq = Equations::new(rotor, options.quadrature)?;
-    let start = options.start_time_s;
-    let pieces = speed.pieces();
-    let rotation = speed_at(&pieces, start);
-    let omega = rotation.speed;
-    if rotation.acceleration != 0.0 || omega.abs() < 1e-3 {
-        return Err(MrsfdError::invalid(
-            "options.initial",
-            "settled",
-            &format!(
-                "a start at a constant, nonzero speed (at {start} s the speed is {omega} rad/s \
-                 and the acceleration {} rad/s²): start earlier, or from rest",
-                rotation.acceleration
-            ),
-        ));
-    }
-    let period = 2.0 * std::f64::consts::PI / omega.abs();
-    // The same rotor with its currents and speed held; the unbalances turned so that the
-    // constant speed's angle ω₀ t is the run's angle at the start.
-    let mut held = rotor.clone();
-    let turn = rotation.angle - omega * start;
-    for u in &mut held.unbalances {
-        u.phase_rad += turn;
-    }
-    for d in &mut held.dampers {
-        let pieces = d
-            .current
-            .as_ref()
-            .unwrap_or(current)
-            .compile(&pieces, d.fluid.coil_time_constant_s);
-        d.current = Some(CurrentSchedule::Constant {
-            current_a: pieces[piece_index(&pieces, |p| p.start, start)].at(start),
-        });
-    }
-    let constant = SpeedSchedule::Constant { speed_rad_s: omega };
-    let n = eq.dof_count();
-    let clearance = rotor
-        .dampers
-        .iter()
-        .map(|d| d.damper.clearance_m)
-        .fold(f64::INFINITY, f64::min);
-    let scale = |i: usize| {
-        if i < n {
-            clearance
-        } else {
-            clearance * omega.abs()
-        }
-    };
-    let flow = |x: &DVector<f64>,
-                first_step_s: Option<f64>,
-                control: StepControl|
-     -> Result<(DVector<f64>, f64)> {
-        let run = run_up(
-            &held,
-            &constant,
-            current,
-            &RunUpOptions {
-                initial: GeneralInitial::State(x.clone()),
-                t_end_s: start + period,
-                window_s: None,
-                record: false,
-                first_step_s,
-                control,
-                ..options.clone()
-            },
-        )?;
-        Ok((run.final_state, run.last_step_s))
-    };
-    let norm = |v: &DVector<f64>| {
-        (0..v.len())
-            .map(|i| (v[i] / scale(i)).abs())
-            .fold(0.0, f64::max)
-    };
-    let settling = options.settling;
-    let tolerance = settling
-        .tolerance
-        .unwrap_or((100.0 * options.control.rtol).max(1e-9));
-    // Periods of the flow: a well damped orbit settles here; the others come near it.
-    let mut x = DVector::from_vec(eq.at_rest(eq.static_position()));
-    let mut previous_change = f64::NAN;
-    let mut settled_periods = 0;
-    let mut step = None;
-    for _ in 0..settling.warm_up_periods {
-        let (fx, h) = flow(&x, step, options.control)?;
-        step = Some(h);
-        let change = norm(&(&fx - &x));
-        x = fx;
-        let ratio = (change / previous_change).min(0.999);
-        previous_change = change;
-        // Two periods in a row: one dip of two beating modes is not a settled orbit.
-        if change == 0.0 || (ratio.is_finite() && change * ratio / (1.0 - ratio) <= tolerance) {
-            settled_periods += 1;
-            if settled_periods == 2 || change == 0.0 {
-                return Ok(x.iter().copied().collect());
-            }
-        } else {
-            settled_periods = 0;
-        }
-    }
-    // Newton on φ(x) − x (a lightly damped structure would take thousands of periods), with
-    // the monodromy matrix Φ by forward differences, its columns in parallel. Steps of 10⁻⁴ of
-    // the scale: above the integration's noise, below the film's nonlinearity (the
-    // clearance). The flows 100× tighter than the run's: at the run's tolerances the map's
-    // noise stalled Newton at a residual of 10⁻⁵ on an undamped structure (measured; 2
-    // iterations to 4·10⁻⁸ with the tighter flows), as the Jeffcott core's shooting found.
-    let fine = StepControl {
-        rtol: (options.control.rtol / 100.0).max(1e-14),
-        atol_m: options.control.atol_m / 100.0,
-        ..options.control
-    };
-    let ns = x.len();
-    let (mut fx, h) = flow(&x, step, fine)?;
-    step = Some(h);
-    let mut residual = &fx - &x;
-    for _ in 0..settling.max_iterations {
-        let columns: Vec<Result<DVector<f64>>> = (0..ns)
-            .into_par_iter()
-            .map(|i| {
-                let delta = 1e-4 * scale(i);
-                let mut xp = x.clone();
-                xp[i] += delta;
-                let (fp, _) = flow(&xp, step, fine)?;
-                Ok((fp - &fx) / delta)
-            })
-            .collect();
-        let mut jacobian = DMatrix::zeros(ns, ns);
-        for (i, column) in columns.into_iter().enumerate() {
-            jacobian.set_column(i, &column?);
-            jacobian[(i, i)] -= 1.0;
-        }
-        let dx = jacobian
-            .lu()
-            .solve(&(-&residual))
-            .ok_or_else(|| MrsfdError::PeriodicOrbit {
-                speed_rad_s: omega,
-                reason: "singular shooting Jacobian (a Floquet multiplier at 1)".into(),
-            })?;
-        // A full step this small is the fixed point (Newton's error is its square).
-        if norm(&dx) <= tolerance {
-            return Ok((&x + &dx).iter().copied().collect());
-        }
-        // Damped: halve the step until the residual falls; if it never does, the map is
-        // below its own noise or the orbit out of reach, and that is the error, not a start.
-        let mut lambda = 1.0;
-        loop {
-            let trial = &x + &dx * lambda;
-            match flow(&trial, step, fine) {
-                Ok((f, h)) => {
-                    let r = &f - &trial;
-                    if norm(&r) < norm(&residual) {
-                        (x, fx, residual, step) = (trial, f, r, Some(h));
-                        break;
-                    }
-                }
-                // A trial beyond the ring: a shorter step.
-                Err(MrsfdError::Contact { .. } | MrsfdError::JournalVelocity { .. }) => {}
-                Err(e) => return Err(e),
-            }
-            lambda *= 0.5;
-            if lambda < 1.0 / 64.0 {
-                // At the map's noise floor: the state already repeats over a period within
-                // the tolerance, which is what the warm-up asks too.
-                if norm(&residual) <= tolerance {
-                    return Ok(x.iter().copied().collect());
-                }
-                return Err(MrsfdError::PeriodicOrbit {
-                    speed_rad_s: omega,
-                    reason: format!(
-                        "Newton's step does not lower the residual {:.3e} (scaled) of the \
-                         period map",
-                        norm(&residual)
-                    ),
-                });
-            }
-        }
-    }
-    Err(MrsfdError::PeriodicOrbit {
-        speed_rad_s: omega,
-        reason: format!(
-            "not settled after {} periods and {} Newton iterations (change over a period, \
-             scaled: {:.3e}; tolerance {:.1e})",
-            settling.warm_up_periods,
-            settling.max_iterations,
-            norm(&residual),
-            tolerance
-        ),
     })
 }
