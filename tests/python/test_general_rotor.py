@@ -31,7 +31,7 @@ from mrsfd.general import (
     simulate_rotor,
     steady_response_rotor,
 )
-from mrsfd.schedules import ConstantCurrent, CosineRamp, LinearCurrentRamp
+from mrsfd.schedules import ConstantCurrent, CosineRamp, FeedbackCurrent, LinearCurrentRamp
 
 SPEED = CosineRamp(150.0, 250.0, 0.2, 1.0)
 OPTIONS = RotorRunOptions(t_end_s=1.4)
@@ -569,3 +569,28 @@ def test_model_from_ross_takes_the_structural_damping():
     added = damped.linear_rotor().matrices.c - plain.linear_rotor().matrices.c
     k = damped.shaft.matrices.k
     np.testing.assert_allclose(added, beta * k, rtol=0, atol=1e-12 * beta * np.abs(k).max())
+
+
+def test_a_feedback_law_runs_on_the_general_rotor_at_its_sensor(rotor, at_one_ampere):
+    """Issue 19: the general rotor takes a feedback current law (it was refused by name). One
+    that never fires is the constant high current, bit for bit. A disc law with its threshold
+    between the two discs' peaks at 1 A (451.4 and 446.5 μm): at the first output (node 2, the
+    default sensor) it fires and the run differs; at node 4 it never fires. A sensor that is
+    not an output, or a damper node that has no damper, is named."""
+    quiet = FeedbackCurrent(switch_down_above_m=0.9)
+    run = simulate_rotor(rotor, speed=SPEED, current=quiet, options=OPTIONS)
+    assert run.R_um == at_one_ampere.R_um
+    law = FeedbackCurrent(switch_down_above_m=449e-6, ramp_s=0.1)
+    fires = simulate_rotor(rotor, speed=SPEED, current=law, options=OPTIONS)
+    silent = simulate_rotor(
+        rotor, speed=SPEED, current=law, options=OPTIONS.replace(feedback_node=4)
+    )
+    print(
+        f"R: 1 A {at_one_ampere.R_um:.3f} μm; law at node 2 {fires.R_um:.3f}, 4 {silent.R_um:.3f}"
+    )
+    assert fires.R_um != at_one_ampere.R_um
+    assert silent.R_um == at_one_ampere.R_um
+    with pytest.raises(mrsfd.InvalidInputError, match="feedback_node"):
+        OPTIONS.replace(feedback_node=3).to_core(rotor, SPEED)
+    with pytest.raises(mrsfd.InvalidInputError, match="feedback_damper_node"):
+        OPTIONS.replace(feedback_damper_node=2).to_core(rotor, SPEED)

@@ -2,7 +2,7 @@
 //! as a run executes it: it reads the measured amplitude at its sample instants on the dense
 //! output, and each change of command becomes new current pieces from that instant on.
 
-use crate::schedule::{lagged, piece_index, CurrentPiece, Feedback};
+use crate::schedule::{lagged, piece_index, CurrentPiece, Feedback, Measured};
 use std::collections::VecDeque;
 
 /// The law's state during one run.
@@ -42,13 +42,18 @@ impl Controller {
         (ts <= t).then_some(ts)
     }
 
-    /// Read the sample due now at rotor speed `speed`; true if the command changes there
-    /// (hysteresis on the held amplitude).
-    pub fn sample(&mut self, x: &[f64; 6], speed: f64) -> bool {
+    /// What the law reads (the rotor's run reads it at its sensor).
+    pub fn measured(&self) -> Measured {
+        self.law.measured
+    }
+
+    /// Take the sample due now, `value` the measured amplitude, at rotor speed `speed`; true
+    /// if the command changes there (hysteresis on the held amplitude).
+    pub fn sample(&mut self, value: f64, speed: f64) -> bool {
         let t = self.next_sample * self.law.sample_period_s;
         self.next_sample += 1.0;
         let hold = self.law.peak_hold_revolutions * std::f64::consts::TAU / speed.abs();
-        self.held.push_back((t, self.law.measured.of(x)));
+        self.held.push_back((t, value));
         while self.held.front().is_some_and(|&(ts, _)| ts < t - hold) {
             self.held.pop_front();
         }

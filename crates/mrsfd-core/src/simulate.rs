@@ -322,7 +322,7 @@ pub(crate) fn merge_close_times(times: &mut Vec<f64>, end: f64) {
 
 /// New breakpoints of a feedback law into the sorted `times` after index `k`, except those
 /// past the end or closer to a time already there than the integrator resolves.
-fn insert_times(times: &mut Vec<f64>, k: usize, new: &[f64]) {
+pub(crate) fn insert_times(times: &mut Vec<f64>, k: usize, new: &[f64]) {
     let end = *times.last().expect("a run has an end");
     for &t in new {
         if t >= end || t <= times[k] {
@@ -568,7 +568,8 @@ pub fn simulate(
         // A sample due at the segment's start reads the state there.
         if let Some(c) = controller.as_mut() {
             while c.due(a).is_some() {
-                if c.sample(&x, speed_at(&setup.speed_pieces, a).speed) {
+                let value = c.measured().of(&x);
+                if c.sample(value, speed_at(&setup.speed_pieces, a).speed) {
                     let new = c.apply(a, &mut current_pieces);
                     insert_times(&mut times, k, &new);
                 }
@@ -597,7 +598,7 @@ pub fn simulate(
             if let Some(c) = controller.as_mut() {
                 while let Some(ts) = c.due(view.t) {
                     let xs = (view.state_at)(ts);
-                    if c.sample(&xs, seg.speed.at(ts).speed) {
+                    if c.sample(c.measured().of(&xs), seg.speed.at(ts).speed) {
                         decided = true;
                         end = (ts, Some(xs));
                         break;

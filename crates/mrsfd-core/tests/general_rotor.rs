@@ -679,6 +679,95 @@ fn jeffcott_rotor_through_the_general_model() {
     }
 }
 
+/// A feedback current law (schedules.md §6) on the Jeffcott rotor through the general model
+/// takes the core's decisions at the same sample instants and gives its R: the disc law reads
+/// the output (the disc), the journal law the damper's journal; with a law on every damper
+/// (two controllers on one sensor) the decisions are the same.
+#[test]
+fn a_feedback_law_on_the_general_rotor_is_the_cores() {
+    use mrsfd_core::schedule::{Feedback, Measured};
+    let law = |measured: Measured, threshold_m: f64| {
+        CurrentSchedule::Feedback(Feedback {
+            measured,
+            high_a: 1.0,
+            low_a: 0.0,
+            switch_down_above_m: threshold_m,
+            switch_up_below_m: 0.5 * threshold_m,
+            ramp_s: 0.3,
+            sample_period_s: 1e-3,
+            peak_hold_revolutions: 2.0,
+        })
+    };
+    let rotor = jeffcott_general(0.0, FilmModel::Biviscous);
+    for (name, current) in [
+        ("disc 300 μm", law(Measured::Disc, 300e-6)),
+        ("journal 40 μm", law(Measured::Journal, 40e-6)),
+    ] {
+        let core = simulate(
+            &Model::article(),
+            &article_speed(),
+            &current,
+            &SimulationOptions {
+                record: false,
+                ..SimulationOptions::default()
+            },
+        )
+        .unwrap();
+        let options = RunUpOptions {
+            initial: GeneralInitial::Settled,
+            start_time_s: core.start_time,
+            t_end_s: 13.0,
+            ..RunUpOptions::default()
+        };
+        let general = run_up(&rotor, &article_speed(), &current, &options).unwrap();
+        let (a, b) = (
+            core.max_radial_window.value,
+            general.max_radial_window.value,
+        );
+        println!(
+            "{name}: R core {:.5} μm, general {:.5} μm ({:+.2e} μm); decisions {:?} / {:?}",
+            a * 1e6,
+            b * 1e6,
+            (b - a) * 1e6,
+            core.controller_decisions,
+            general.controller_decisions
+        );
+        assert!(
+            !core.controller_decisions.is_empty(),
+            "{name}: the law never fired"
+        );
+        // Both dampers share the law: each has a controller, and they decide alike.
+        for decisions in &general.controller_decisions {
+            assert_eq!(decisions.len(), core.controller_decisions.len(), "{name}");
+            for ((tg, lg), (tc, lc)) in decisions.iter().zip(&core.controller_decisions) {
+                assert!(
+                    (tg - tc).abs() < 1e-12,
+                    "{name}: decided at {tg} against {tc}"
+                );
+                assert_eq!(lg, lc);
+            }
+        }
+        assert!(
+            (b - a).abs() < 1e-3 * 1e-6,
+            "{name}: {:.2e} μm",
+            (b - a) * 1e6
+        );
+    }
+    // A sensor that is not there is named.
+    let bad = RunUpOptions {
+        feedback_damper: 2,
+        ..RunUpOptions::default()
+    };
+    let e = run_up(
+        &rotor,
+        &article_speed(),
+        &law(Measured::Journal, 40e-6),
+        &bad,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("options.feedback_damper"), "{e}");
+}
+
 /// The overhung rotor of `overhung_general` as an FE rotor on damper stations (§17): its
 /// bearings at nodes 0 and 14 become the dampers' cage springs.
 fn overhung_on_dampers(modes: Option<usize>) -> RotorOnDampers {

@@ -34,7 +34,7 @@ const DAMPER_KEYS: [&str; 5] = [
     "fluid",
     "current",
 ];
-const OPTION_KEYS: [&str; 14] = [
+const OPTION_KEYS: [&str; 16] = [
     "start_time_s",
     "t_end_s",
     "window_s",
@@ -49,6 +49,8 @@ const OPTION_KEYS: [&str; 14] = [
     "edge_points",
     "initial_state",
     "shooting_iterations",
+    "feedback_output",
+    "feedback_damper",
 ];
 
 /// An `InvalidInputError` of a part read with the Jeffcott readers ("invalid damper.x: …")
@@ -226,6 +228,12 @@ fn options_from(
     }
     if let Some(v) = s.f64_opt("atol_m")? {
         o.control.atol_m = v;
+    }
+    if s.get_opt("feedback_output")?.is_some() {
+        o.feedback_output = Some(index_from(&s, "feedback_output")?);
+    }
+    if s.get_opt("feedback_damper")?.is_some() {
+        o.feedback_damper = index_from(&s, "feedback_damper")?;
     }
     if s.get_opt("shooting_iterations")?.is_some() {
         o.shooting.max_iterations = index_from(&s, "shooting_iterations")?;

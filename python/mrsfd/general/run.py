@@ -57,6 +57,11 @@ class RotorRunOptions:
     arc_points: int | None = None
     edge_points: int | None = None
     shooting_iterations: int | None = None
+    #: Where a feedback current law reads its amplitude (docs/theory/schedules.md §6): a disc
+    #: law at this output node (None: ``output``, else the first output), a journal law at the
+    #: journal of the damper at this node (None: the first damper).
+    feedback_node: int | None = None
+    feedback_damper_node: int | None = None
     #: Keep the time histories (every coordinate at every step).
     record: bool = True
 
@@ -66,7 +71,15 @@ class RotorRunOptions:
         for name in ("start_time_s", "rtol", "atol_m"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, _as_float(name, getattr(self, name)))
-        for name in ("output", "max_steps", "arc_points", "edge_points", "shooting_iterations"):
+        for name in (
+            "output",
+            "max_steps",
+            "arc_points",
+            "edge_points",
+            "shooting_iterations",
+            "feedback_node",
+            "feedback_damper_node",
+        ):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, _as_int(name, getattr(self, name)))
         if self.window_s is not None:
@@ -107,6 +120,17 @@ class RotorRunOptions:
                 out[name] = getattr(self, name)
         if self.output is not None:
             out["output"] = _output_index(rotor, self.output)
+        if self.feedback_node is not None:
+            out["feedback_output"] = _output_index(rotor, self.feedback_node, "feedback_node")
+        if self.feedback_damper_node is not None:
+            nodes = [d.node for d in rotor.dampers]
+            if self.feedback_damper_node not in nodes:
+                raise _invalid(
+                    "feedback_damper_node",
+                    self.feedback_damper_node,
+                    f"one of the damper nodes {nodes}",
+                )
+            out["feedback_damper"] = nodes.index(self.feedback_damper_node)
         return out
 
 
@@ -116,10 +140,10 @@ def _start(start: float | None, speed: SpeedSchedule) -> float:
     return speed.start_s if isinstance(speed, CosineRamp) else 0.0
 
 
-def _output_index(rotor: RotorModel, node: int) -> int:
+def _output_index(rotor: RotorModel, node: int, field: str = "output") -> int:
     outputs = list(rotor.outputs)  # type: ignore[arg-type]
     if node not in outputs:
-        raise _invalid("output", node, f"one of the output nodes {outputs}")
+        raise _invalid(field, node, f"one of the output nodes {outputs}")
     return outputs.index(node)
 
 

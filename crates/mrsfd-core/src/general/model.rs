@@ -296,9 +296,6 @@ impl GeneralRotor {
             }
             if let Some(c) = &d.current {
                 c.validate().map_err(|e| e.prefixed(&field))?;
-                if matches!(c, CurrentSchedule::Feedback(_)) {
-                    return Err(feedback_refused(&format!("{field}.current")));
-                }
             }
         }
         for (i, u) in self.unbalances.iter().enumerate() {
@@ -336,15 +333,6 @@ impl GeneralRotor {
         }
         Ok(())
     }
-}
-
-pub(crate) fn feedback_refused(field: &str) -> MrsfdError {
-    MrsfdError::invalid(
-        field,
-        "feedback",
-        "a schedule fixed in advance (constant, ramp, table, pchip, speed table): feedback \
-         laws are not yet supported on the general rotor",
-    )
 }
 
 fn has(mass: bool) -> &'static str {

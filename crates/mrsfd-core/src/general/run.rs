@@ -4,20 +4,22 @@
 //! located between steps on the dense output, as `simulate.rs` does for the Jeffcott rotor.
 
 use super::equations::Equations;
-use super::model::{feedback_refused, GeneralRotor};
+use super::model::GeneralRotor;
 use crate::cancel::Cancel;
+use crate::controller::Controller;
 use crate::dynamics::Counters;
 use crate::error::{finite, MrsfdError, Result};
 use crate::film::FilmQuadrature;
 use crate::periodic::Shooting;
 use crate::roots::falling_zero;
 use crate::schedule::{
-    piece_index, speed_at, time_in_range, CurrentPiece, CurrentSchedule, SpeedPiece, SpeedSchedule,
+    piece_index, speed_at, time_in_range, CurrentPiece, CurrentSchedule, Measured, SpeedPiece,
+    SpeedSchedule,
 };
 use crate::segment::{
     self, solver_error, with_time, Carry, SegmentEquations, SolverStats, StepView,
 };
-use crate::simulate::{merge_close_times, Extremum};
+use crate::simulate::{insert_times, merge_close_times, Extremum};
 use crate::step_control::{Method, StepControl};
 use nalgebra::{DMatrix, DVector};
 use std::cell::Cell;
@@ -44,6 +46,10 @@ pub struct RunUpOptions {
     pub window_s: Option<(f64, f64)>,
     /// Which of the rotor's outputs R is read at.
     pub output: usize,
+    /// The output a feedback law on the disc reads (None: `output`).
+    pub feedback_output: Option<usize>,
+    /// The damper whose journal a feedback law on the journal reads.
+    pub feedback_damper: usize,
     /// BDF only for now; tolerances as the Jeffcott's (atol on displacements, atol ω on
     /// velocities).
     pub control: StepControl,
@@ -65,6 +71,8 @@ impl Default for RunUpOptions {
             t_end_s: 13.0,
             window_s: None,
             output: 0,
+            feedback_output: None,
+            feedback_damper: 0,
             control: StepControl::default(),
             quadrature: FilmQuadrature::default(),
             shooting: Shooting::default(),
@@ -114,6 +122,8 @@ pub struct GeneralRun {
     pub stats: RunStats,
     /// The integrator's step size at the end, s.
     pub last_step_s: f64,
+    /// Per damper, the (time, level) of every change its feedback law commanded.
+    pub controller_decisions: Vec<Vec<(f64, f64)>>,
 }
 
 struct Peak(Extremum);
@@ -262,9 +272,6 @@ pub fn run_up(
 ) -> Result<GeneralRun> {
     speed.validate()?;
     current.validate()?;
-    if matches!(current, CurrentSchedule::Feedback(_)) {
-        return Err(feedback_refused("current"));
-    }
     options.control.validate()?;
     options.quadrature.validate()?;
     if options.control.method != Method::Bdf {
@@ -321,7 +328,7 @@ pub fn run_up(
     };
 
     let speed_pieces = speed.pieces();
-    let current_pieces: Vec<Vec<CurrentPiece>> = rotor
+    let mut current_pieces: Vec<Vec<CurrentPiece>> = rotor
         .dampers
         .iter()
         .map(|d| {
@@ -382,7 +389,7 @@ pub fn run_up(
     };
     // Readers of the expanded state (p, ṗ) (`Segment::expand`).
     let out_radius = |k: usize, full: &[f64]| radius_and_rate(eq.output(k, full));
-    let segment_at = |mid: f64| Segment {
+    let segment_at = |mid: f64, current_pieces: &[Vec<CurrentPiece>]| Segment {
         eq: &eq,
         speed: speed_pieces[piece_index(&speed_pieces, |p| p.start, mid)],
         currents: current_pieces
@@ -393,7 +400,47 @@ pub fn run_up(
         jacobians: &jacobians,
         cancel: &options.cancel,
     };
-    let x0_full = segment_at(0.5 * (times[0] + times[1])).expand(&x0, start)?;
+    // A feedback law (the shared schedule or a damper's own) runs a controller for each damper
+    // on it (docs/theory/schedules.md §6): every one reads the same sensor, and each lags its
+    // command through its own coil.
+    let mut controllers: Vec<Option<Controller>> = rotor
+        .dampers
+        .iter()
+        .map(|d| match d.current.as_ref().unwrap_or(current) {
+            CurrentSchedule::Feedback(law) => {
+                Some(Controller::new(law, start, d.fluid.coil_time_constant_s))
+            }
+            _ => None,
+        })
+        .collect();
+    let sensor_output = options.feedback_output.unwrap_or(options.output);
+    if sensor_output >= eq.output_count() {
+        return Err(MrsfdError::invalid(
+            "options.feedback_output",
+            sensor_output,
+            &format!(
+                "an index 0..={} of the rotor's outputs",
+                eq.output_count() - 1
+            ),
+        ));
+    }
+    if options.feedback_damper >= eq.dampers.len() {
+        return Err(MrsfdError::invalid(
+            "options.feedback_damper",
+            options.feedback_damper,
+            &format!(
+                "an index 0..={} of the rotor's dampers",
+                eq.dampers.len() - 1
+            ),
+        ));
+    }
+    // What a law reads in the expanded state: the disc law |r| at the sensor output, the
+    // journal law |r_D| at the sensor damper's journal.
+    let sensed = |measured: Measured, full: &[f64]| match measured {
+        Measured::Disc => radius_and_rate(eq.output(sensor_output, full)).0,
+        Measured::Journal => radius_and_rate(eq.journal(options.feedback_damper, full)).0,
+    };
+    let x0_full = segment_at(0.5 * (times[0] + times[1]), &current_pieces).expand(&x0, start)?;
     for (d, term) in eq.dampers.iter().enumerate() {
         let (r, _) = radius_and_rate(eq.journal(d, &x0_full));
         if r >= term.clearance {
@@ -415,10 +462,23 @@ pub fn run_up(
     let mut x = x0.clone();
     let mut x_full = x0_full;
     let mut h0: f64 = options.first_step_s.unwrap_or(1e-5);
-    for k in 0..times.len() - 1 {
-        let (a, b) = (times[k], times[k + 1]);
+    let mut k = 0;
+    while k + 1 < times.len() {
+        let a = times[k];
+        // Samples due at the segment's start read the state there.
+        for (d, c) in controllers.iter_mut().enumerate() {
+            let Some(c) = c else { continue };
+            while c.due(a).is_some() {
+                let value = sensed(c.measured(), &x_full);
+                if c.sample(value, speed_at(&speed_pieces, a).speed) {
+                    let new = c.apply(a, &mut current_pieces[d]);
+                    insert_times(&mut times, k, &new);
+                }
+            }
+        }
+        let b = times[k + 1];
         let mid = 0.5 * (a + b);
-        let seg = segment_at(mid);
+        let seg = segment_at(mid, &current_pieces);
         let in_window = mid >= window.0 && mid <= window.1;
         if in_window {
             for (k, p) in window_peaks.iter_mut().enumerate() {
@@ -430,10 +490,40 @@ pub fn run_up(
             stats: stats.solver,
         };
         let mut x_prev = x_full.clone();
-        let mut observe = |view: &StepView<Vec<f64>>| -> Result<()> {
-            let t = view.t;
+        let mut decided = vec![false; controllers.len()];
+        let mut observe = |view: &StepView<Vec<f64>>| -> Result<Option<(f64, Vec<f64>)>> {
             let (t_prev, seg) = (view.t_prev, &seg);
-            let xb = seg.expand(&(view.state_at)(t), t)?;
+            // The controllers' samples inside the step, in time order: one that changes a
+            // command ends the step (and the segment) there.
+            let mut stop: Option<(f64, Vec<f64>)> = None;
+            while stop.is_none() {
+                let next = controllers
+                    .iter()
+                    .flatten()
+                    .filter_map(|c| c.due(view.t))
+                    .fold(f64::INFINITY, f64::min);
+                if !next.is_finite() {
+                    break;
+                }
+                let raw = (view.state_at)(next);
+                let full = seg.expand(&raw, next)?;
+                for (d, c) in controllers.iter_mut().enumerate() {
+                    let Some(c) = c else { continue };
+                    while c.due(next).is_some() {
+                        if c.sample(sensed(c.measured(), &full), seg.speed.at(next).speed) {
+                            decided[d] = true;
+                        }
+                    }
+                }
+                if decided.iter().any(|&d| d) {
+                    stop = Some((next, raw));
+                }
+            }
+            let t = stop.as_ref().map_or(view.t, |s| s.0);
+            let xb = match &stop {
+                Some((ts, raw)) => seg.expand(raw, *ts)?,
+                None => seg.expand(&(view.state_at)(t), t)?,
+            };
             let state_at = |tq: f64| -> Vec<f64> {
                 seg.expand(&(view.state_at)(tq), tq)
                     .unwrap_or_else(|_| vec![f64::NAN; 2 * n])
@@ -488,11 +578,27 @@ pub fn run_up(
             }
             record(&mut history, t, &xb);
             x_prev = xb;
-            Ok(())
+            Ok(stop)
         };
-        x = segment::integrate(&seg, &options.control, (a, b), &x, &mut carry, &mut observe)?;
+        let (reached, xr) =
+            segment::integrate_until(&seg, &options.control, (a, b), &x, &mut carry, &mut observe)?;
+        x = xr;
         x_full = x_prev;
         (h0, stats.solver) = (carry.step_size, carry.stats);
+        if decided.iter().any(|&d| d) {
+            // The rest of this segment under the new commands (none if the decision fell at
+            // its end, as the integrator resolves times).
+            if b - reached > 1e3 * f64::EPSILON * b.abs() {
+                times.insert(k + 1, reached);
+            }
+            for (d, c) in controllers.iter_mut().enumerate() {
+                if let (true, Some(c)) = (decided[d], c) {
+                    let new = c.apply(reached, &mut current_pieces[d]);
+                    insert_times(&mut times, k + 1, &new);
+                }
+            }
+        }
+        k += 1;
     }
     stats.rhs_evaluations = counters.rhs.get();
     stats.film_force_evaluations = counters.film.get();
@@ -518,5 +624,9 @@ pub fn run_up(
         history,
         stats,
         last_step_s: h0,
+        controller_decisions: controllers
+            .into_iter()
+            .map(|c| c.map(|c| c.decisions).unwrap_or_default())
+            .collect(),
     })
 }
