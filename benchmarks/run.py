@@ -149,6 +149,29 @@ def general_points_of_one_phase(threads: int, repeats: int, points: int, speed: 
     return python_in_subprocess(code, threads)
 
 
+def general_orbit_in_subprocess(threads: int, repeats: int) -> dict:
+    """One settled orbit with its Floquet multipliers of the example's overhung rotor
+    (steady_response_rotor at one speed, 0 A and 1 A): the shooting every rotor shares."""
+    code = (
+        "import json, sys, time, mrsfd\n"
+        f"sys.path.insert(0, {str(HERE.parent / 'examples')!r})\n"
+        "from overhung_rotor import overhung_rotor\n"
+        "from mrsfd.general import steady_response_rotor\n"
+        "rotor = overhung_rotor(modes=10)\n"
+        "out = {}\n"
+        "for amps in (0.0, 1.0):\n"
+        "    best = float('inf')\n"
+        f"    for _ in range({repeats}):\n"
+        "        t = time.perf_counter()\n"
+        "        table = steady_response_rotor(rotor, [300.0], mrsfd.ConstantCurrent(amps))\n"
+        "        best = min(best, time.perf_counter() - t)\n"
+        "    assert table.status[0] == 'ok', table.status[0]\n"
+        "    out[str(amps)] = {'wall_s': best, 'radius': float(table.spectral_radius[0])}\n"
+        "print(json.dumps(out))\n"
+    )
+    return python_in_subprocess(code, threads)
+
+
 def scipy_case(span: float, current: float) -> dict:
     import scipy_baseline
 
@@ -230,6 +253,15 @@ def main(argv=None) -> None:
             f"({general_point / jeffcott_point:.1f}x the Jeffcott objective above; budget 5x); "
             f"its settled start {general['settle_s'] * 1e3:.0f} ms once"
         )
+    orbit = general_orbit_in_subprocess(1, repeats)
+    print(
+        "settled orbit of the overhung rotor at 300 rad/s with its Floquet multipliers, one "
+        "core: "
+        + ", ".join(
+            f"{a} A {o['wall_s'] * 1e3:.0f} ms (max |mu| {o['radius']:.4f})"
+            for a, o in orbit.items()
+        )
+    )
     one_search = search_in_subprocess(1, [240.0])
     print(
         f"evolution search, psi 240 from (10.7, 0.4): {one_search['wall_s']:.2f} s "
