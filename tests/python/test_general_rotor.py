@@ -594,3 +594,24 @@ def test_a_feedback_law_runs_on_the_general_rotor_at_its_sensor(rotor, at_one_am
         OPTIONS.replace(feedback_node=3).to_core(rotor, SPEED)
     with pytest.raises(mrsfd.InvalidInputError, match="feedback_damper_node"):
         OPTIONS.replace(feedback_damper_node=2).to_core(rotor, SPEED)
+
+
+def test_a_lightly_damped_ross_rotor_settles_at_its_critical_speed():
+    """Issue 19 item 7: the settled orbit of ROSS's rotor_example on two MR dampers at its first
+    free critical speed (1 A: the dampers near locked, the orbit's multipliers within 2e-4 of
+    the unit circle). With the sensitivities of the monodromy outside the step control, Newton
+    stalled here (residual 2.7e-8 after 20 + 20 iterations); under it the orbit settles and
+    its multipliers say it is stable."""
+    rs = _ross()
+    model = mrsfd.Model.from_ross(
+        rs.rotor_example(),
+        dampers={0: mrsfd.Damper(), 6: mrsfd.Damper()},
+        unbalances=[sh.Unbalance(2, 1e-3), sh.Unbalance(4, 1e-3, 90.0)],
+    )
+    critical = model.critical_speeds()[0].speed_rad_s
+    table = steady_response_rotor(model, [critical], ConstantCurrent(1.0))
+    print(table.to_dict("records"))
+    assert table.status[0] == "ok", table.status[0]
+    assert table.stable[0]
+    assert 0.999 < table.spectral_radius[0] < 1.0
+    assert table.R_um[0] > 0.0

@@ -598,10 +598,14 @@ fn journal_at_the_ring_is_a_contact() {
 
 /// The article's Jeffcott rotor through the general model with a massless journal (§16.6)
 /// and a settled start (§16.7) gives the core's R (default options: the settled orbit at the
-/// first breakpoint, ψ = 240°) within 2e-4 μm (README: 0.001 μm; measured −3.1e-7, −4.7e-6,
-/// +4.1e-6, +5.1e-8 μm; before the shooting was shared, 4.0e-8, 1.3e-5, 2.0e-5, 3.3e-7 μm) at
-/// 1 A, 0 A, the sudden switch-off at 10.67 s and the drop (10.5 s, 0.6 s); and its settled
-/// state is the core's shooting solution.
+/// first breakpoint, ψ = 240°) within README's 0.001 μm (measured +3.5e-8, +1.5e-4, +1.9e-5,
+/// −3.3e-7 μm) at 1 A, 0 A, the sudden switch-off at 10.67 s and the drop (10.5 s, 0.6 s); and
+/// its settled state is the core's shooting solution. Both starts are the one shooting
+/// (periodic.rs), but the general rotor's sensitivities are under the step control and the
+/// Jeffcott's are not, so the two Newton paths end apart within the shooting tolerance (with
+/// the general's uncontrolled too, the differences were −3.1e-7, −4.7e-6, +4.1e-6, +5.1e-8 μm).
+/// Both are below the run's own error: the core's R at 0 A moves by 1.7e-3 μm from rtol 1e-8
+/// to 1e-9 (1121.58675 → 1121.58842 μm).
 #[test]
 fn jeffcott_rotor_through_the_general_model() {
     let drop = |t: f64, dt: f64| CurrentSchedule::LinearRamp {
@@ -658,7 +662,7 @@ fn jeffcott_rotor_through_the_general_model() {
             (b - a) * 1e6
         );
         assert!(
-            (b - a).abs() < 2e-4 * 1e-6,
+            (b - a).abs() < 1e-3 * 1e-6,
             "{name}: {:.2e} μm",
             (b - a) * 1e6
         );

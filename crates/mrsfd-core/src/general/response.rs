@@ -121,7 +121,6 @@ pub fn steady_response_from(
                             start_time_s: start,
                             ..options.clone()
                         },
-                        true,
                     )?;
                     let multipliers = orbit
                         .monodromy

@@ -9,7 +9,7 @@ use crate::dynamics::Counters;
 use crate::error::{MrsfdError, Result};
 use crate::periodic::{self, PeriodicEquations, SettledOrbit};
 use crate::schedule::{piece_index, CurrentPiece, CurrentSchedule, SpeedSchedule};
-use crate::segment::{self, Carry, SegmentEquations, SolverStats};
+use crate::segment::{SegmentEquations, SolverStats};
 use nalgebra::DMatrix;
 use std::cell::Cell;
 
@@ -23,17 +23,16 @@ pub(crate) fn settled_state(
     current: &CurrentSchedule,
     options: &RunUpOptions,
 ) -> Result<Vec<f64>> {
-    settled_orbit(rotor, speed, current, options, false).map(|orbit| orbit.state)
+    settled_orbit(rotor, speed, current, options).map(|orbit| orbit.state)
 }
 
-/// The settled orbit at the start (`settled_state`) with its monodromy matrix: Newton's, or
-/// with `stability` the exact one for the Floquet multipliers.
+/// The settled orbit at the start (`settled_state`) with its monodromy matrix (its Floquet
+/// multipliers are the eigenvalues).
 pub(crate) fn settled_orbit(
     rotor: &GeneralRotor,
     speed: &SpeedSchedule,
     current: &CurrentSchedule,
     options: &RunUpOptions,
-    stability: bool,
 ) -> Result<SettledOrbit<Vec<f64>>> {
     let eq = Equations::new(rotor, options.quadrature)?
         .with_journal_tolerance(options.control.rtol, options.control.atol_m);
@@ -76,44 +75,27 @@ pub(crate) fn settled_orbit(
         .fold(f64::INFINITY, f64::min);
     let counters = Counters::default();
     let jacobians = Cell::new(0u64);
-    let held = |exact_sensitivities: bool| Held {
+    let held = Held {
         segment: Segment {
             eq: &eq,
             speed: piece,
-            currents: currents.clone(),
+            currents,
             counters: &counters,
             jacobians: &jacobians,
             cancel: &options.cancel,
         },
         clearance,
-        exact_sensitivities,
     };
     let rest = eq.at_rest(eq.static_position());
     let mut stats = SolverStats::default();
-    let control = &options.control;
-    let mut orbit = periodic::settle(
-        &held(false),
+    periodic::settle(
+        &held,
         &rest,
         start,
-        control,
+        &options.control,
         &options.shooting,
         &mut stats,
-    )?;
-    if stability {
-        // Newton needs only a Jacobian good enough to converge; the multipliers need the
-        // monodromy itself: one more period, its sensitivities under the step control.
-        let period = 2.0 * std::f64::consts::PI / omega.abs();
-        let mut carry = Carry {
-            step_size: period / 50.0,
-            stats,
-        };
-        let span = (start - period, start);
-        let exact = held(true);
-        let (_, monodromy) =
-            segment::flow_with_monodromy(&exact, control, span, &orbit.state, &mut carry)?;
-        orbit.monodromy = monodromy;
-    }
-    Ok(orbit)
+    )
 }
 
 /// A segment at constant speed and currents, as the shooting sees it.
@@ -121,8 +103,6 @@ struct Held<'a> {
     segment: Segment<'a>,
     /// The smallest clearance: the scale of positions in the residual.
     clearance: f64,
-    /// The sensitivities under the step control (`sensitivity_tolerance`).
-    exact_sensitivities: bool,
 }
 
 impl SegmentEquations for Held<'_> {
@@ -138,16 +118,16 @@ impl SegmentEquations for Held<'_> {
     fn absolute_tolerance(&self, atol_m: f64, t0: f64) -> Vec<f64> {
         self.segment.absolute_tolerance(atol_m, t0)
     }
-    /// For the multipliers, the sensitivities under the step control, each row's tolerance
-    /// the state's over the clearance: the structure's undamped interior modes, which the
-    /// state barely excites, grow in the sensitivities under BDF's high orders otherwise
-    /// (measured, the six-element rotor of tests/python/test_general_rotor.py at 0 A,
-    /// 150 rad/s: |μ| 152 at rtol 1e-8 against 0.951 at 1e-10, where the orbit is stable).
-    /// Newton does not need them: it converges on the state's residual.
+    /// The sensitivities under the step control, each row's tolerance the state's over the
+    /// clearance: the structure's undamped interior modes, which the state barely excites,
+    /// grow in the sensitivities under BDF's high orders otherwise. Measured: on the
+    /// six-element rotor of tests/python/test_general_rotor.py at 0 A, 150 rad/s, |μ| 152 at
+    /// rtol 1e-8 against 0.951 at 1e-10 (0.950928 at both under the control); on ROSS's
+    /// rotor_example on two MR dampers at its free critical speed, 1 A, Newton with such a
+    /// monodromy stalled at 2.7e-8 after 20 + 20 iterations (3.2 s to settle under the control).
     fn sensitivity_tolerance(&self, atol_m: f64, t0: f64) -> Option<Vec<f64>> {
         let atol = self.segment.absolute_tolerance(atol_m, t0);
-        self.exact_sensitivities
-            .then(|| atol.iter().map(|a| a / self.clearance).collect())
+        Some(atol.iter().map(|a| a / self.clearance).collect())
     }
     fn derivative(&self, t: f64, x: &[f64], out: &mut [f64]) -> Result<()> {
         self.segment.derivative(t, x, out)
