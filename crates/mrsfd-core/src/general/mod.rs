@@ -10,6 +10,8 @@
 //!
 //! - `model.rs`: the rotor (structure, stations, dampers, unbalances, gravity), validated.
 //! - `equations.rs`: the first-order equations, their analytic Jacobian, the static state.
+//! - `options.rs`: the run-up's options.
+//! - `segment.rs`: the equations over one segment, as the shared integrator sees them.
 //! - `run.rs`: the run-up (segments between breakpoints, BDF, R on the dense output).
 //! - `settled.rs`: the settled start (the shooting every rotor shares, periodic.rs).
 //! - `batch.rs`: many run-ups (schedules, phases) in parallel.
@@ -19,8 +21,10 @@
 pub mod batch;
 pub mod equations;
 pub mod model;
+mod options;
 pub mod response;
 pub mod run;
+mod segment;
 mod settled;
 pub mod stations;
 

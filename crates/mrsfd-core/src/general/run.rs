@@ -5,83 +5,20 @@
 
 use super::equations::Equations;
 use super::model::GeneralRotor;
-use crate::cancel::Cancel;
+pub use super::options::{GeneralInitial, RunUpOptions};
+use super::segment::Segment;
 use crate::controller::Controller;
 use crate::dynamics::Counters;
 use crate::error::{finite, MrsfdError, Result};
-use crate::film::FilmQuadrature;
-use crate::periodic::Shooting;
 use crate::roots::falling_zero;
 use crate::schedule::{
-    piece_index, speed_at, time_in_range, CurrentPiece, CurrentSchedule, Measured, SpeedPiece,
-    SpeedSchedule,
+    piece_index, speed_at, time_in_range, CurrentPiece, CurrentSchedule, Measured, SpeedSchedule,
 };
-use crate::segment::{
-    self, solver_error, with_time, Carry, SegmentEquations, SolverStats, StepView,
-};
+use crate::segment::{self, Carry, SolverStats, StepView};
 use crate::simulate::{insert_times, merge_close_times, Extremum};
-use crate::step_control::{Method, StepControl};
-use nalgebra::{DMatrix, DVector};
+use crate::step_control::Method;
+use nalgebra::DVector;
 use std::cell::Cell;
-
-/// How the run begins.
-#[derive(Debug, Clone, PartialEq)]
-pub enum GeneralInitial {
-    /// At rest in the static position (§16.4) at the start time.
-    Rest,
-    /// A given state (p, v_m) at the start time: the n positions, then the velocities of the
-    /// coordinates that carry mass (all of them unless some journals are massless).
-    State(DVector<f64>),
-    /// On the settled orbit at the start: the speed and every current held at their values
-    /// then, run period after period from rest until the orbit repeats (§16.7).
-    Settled,
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub struct RunUpOptions {
-    pub initial: GeneralInitial,
-    pub start_time_s: f64,
-    pub t_end_s: f64,
-    /// Objective window; None: the speed ramp interval, or the whole run.
-    pub window_s: Option<(f64, f64)>,
-    /// Which of the rotor's outputs R is read at.
-    pub output: usize,
-    /// The output a feedback law on the disc reads (None: `output`).
-    pub feedback_output: Option<usize>,
-    /// The damper whose journal a feedback law on the journal reads.
-    pub feedback_damper: usize,
-    /// BDF only for now; tolerances as the Jeffcott's (atol on displacements, atol ω on
-    /// velocities).
-    pub control: StepControl,
-    pub quadrature: FilmQuadrature,
-    /// How a `Settled` start is shot for (periodic.rs).
-    pub shooting: Shooting,
-    /// The first step of the first segment, s (None: 10 μs); a run continued from another's
-    /// end starts with that run's `last_step_s`.
-    pub first_step_s: Option<f64>,
-    pub record: bool,
-    pub cancel: Cancel,
-}
-
-impl Default for RunUpOptions {
-    fn default() -> Self {
-        RunUpOptions {
-            initial: GeneralInitial::Rest,
-            start_time_s: 0.0,
-            t_end_s: 13.0,
-            window_s: None,
-            output: 0,
-            feedback_output: None,
-            feedback_damper: 0,
-            control: StepControl::default(),
-            quadrature: FilmQuadrature::default(),
-            shooting: Shooting::default(),
-            first_step_s: None,
-            record: false,
-            cancel: Cancel::default(),
-        }
-    }
-}
 
 /// Output displacements at every accepted step.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -145,121 +82,6 @@ impl Peak {
 /// Radius |(y, z)| and half its squared rate y ẏ + z ż, from (y, z, ẏ, ż).
 fn radius_and_rate(s: [f64; 4]) -> (f64, f64) {
     (s[0].hypot(s[1]), s[0] * s[2] + s[1] * s[3])
-}
-
-/// Everything fixed over one segment.
-pub(super) struct Segment<'a> {
-    pub(super) eq: &'a Equations,
-    pub(super) speed: SpeedPiece,
-    pub(super) currents: Vec<CurrentPiece>,
-    pub(super) counters: &'a Counters,
-    /// Analytic Jacobians formed (one per (t, x) diffsol asks at).
-    pub(super) jacobians: &'a Cell<u64>,
-    pub(super) cancel: &'a Cancel,
-}
-
-impl Segment<'_> {
-    /// (p, ṗ) at time t from the state x (the massless journals' velocities solved for).
-    fn expand(&self, x: &[f64], t: f64) -> Result<Vec<f64>> {
-        let current = |d: usize| self.currents[d].at(t);
-        self.eq
-            .expand(x, self.speed.at(t), current, self.counters)
-            .map_err(|e| with_time(e, t))
-    }
-}
-
-impl SegmentEquations for Segment<'_> {
-    type State = Vec<f64>;
-    type Jacobian = DMatrix<f64>;
-
-    fn state_len(&self) -> usize {
-        self.eq.state_len()
-    }
-
-    fn state_from(&self, value: impl Fn(usize) -> f64) -> Vec<f64> {
-        (0..self.eq.state_len()).map(value).collect()
-    }
-
-    /// atol on displacements, atol ω on velocities, as the Jeffcott rotor's.
-    fn absolute_tolerance(&self, atol_m: f64, t0: f64) -> Vec<f64> {
-        let n = self.eq.dof_count();
-        let omega_ref = self.speed.at(t0).speed.abs().max(1.0);
-        (0..self.eq.state_len())
-            .map(|i| if i < n { atol_m } else { atol_m * omega_ref })
-            .collect()
-    }
-
-    fn derivative(&self, t: f64, x: &[f64], out: &mut [f64]) -> Result<()> {
-        let current = |d: usize| self.currents[d].at(t);
-        self.eq
-            .derivative(x, self.speed.at(t), current, out, self.counters)
-    }
-
-    fn jacobian(&self, t: f64, x: &[f64]) -> Result<DMatrix<f64>> {
-        let current = |d: usize| self.currents[d].at(t);
-        let j = self
-            .eq
-            .jacobian(x, self.speed.at(t), current, self.counters)?;
-        self.jacobians.set(self.jacobians.get() + 1);
-        Ok(j)
-    }
-
-    fn apply_jacobian(j: &DMatrix<f64>, v: &[f64], y: &mut [f64]) {
-        // y = Σ_k v_k J[:, k]: diffsol asks for one unit column at a time.
-        y.fill(0.0);
-        for (k, &vk) in v.iter().enumerate() {
-            if vk != 0.0 {
-                for (yi, jik) in y.iter_mut().zip(j.column(k).iter()) {
-                    *yi += jik * vk;
-                }
-            }
-        }
-    }
-
-    fn cancel(&self) -> &Cancel {
-        self.cancel
-    }
-
-    fn diverged(&self, t: f64, what: String, _t_prev: f64, _x_prev: &Vec<f64>) -> MrsfdError {
-        solver_error(t, what)
-    }
-
-    fn step_failure(
-        &self,
-        cause: Option<MrsfdError>,
-        e: String,
-        t_prev: f64,
-        x_prev: &Vec<f64>,
-    ) -> MrsfdError {
-        match cause {
-            // A trial beyond the ring from a journal close to it: the contact is where the run
-            // last was.
-            Some(MrsfdError::Contact { clearance_m, .. }) => {
-                let at = |term: &super::equations::DamperTerm| {
-                    [x_prev[term.journal.y], x_prev[term.journal.z]]
-                };
-                let near = self.eq.dampers.iter().find(|term| {
-                    let j = at(term);
-                    j[0].hypot(j[1]) >= 0.9 * term.clearance
-                });
-                match near {
-                    Some(term) => {
-                        let j = at(term);
-                        MrsfdError::Contact {
-                            time_s: t_prev,
-                            y_d_m: j[0],
-                            z_d_m: j[1],
-                            radius_m: j[0].hypot(j[1]),
-                            clearance_m,
-                        }
-                    }
-                    None => solver_error(t_prev, e),
-                }
-            }
-            Some(other) => other,
-            None => solver_error(t_prev, e),
-        }
-    }
 }
 
 /// Run the general rotor through `speed` (§16.5). `current` is the schedule of every damper

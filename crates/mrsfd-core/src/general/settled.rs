@@ -3,7 +3,8 @@
 
 use super::equations::Equations;
 use super::model::GeneralRotor;
-use super::run::{RunUpOptions, Segment};
+use super::options::RunUpOptions;
+use super::segment::Segment;
 use crate::cancel::Cancel;
 use crate::dynamics::Counters;
 use crate::error::{MrsfdError, Result};
