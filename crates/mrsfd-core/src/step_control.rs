@@ -1,5 +1,5 @@
 //! The step control of a run: the integration method and the error tolerances that choose its
-//! steps. Below the integrators (integrate.rs, general/run.rs), and below the dynamics, whose
+//! steps. Below the integrator (segment.rs) and the rotors' equations, and below the dynamics, whose
 //! journal solve sets its stop from the same tolerances.
 
 use crate::error::{positive, MrsfdError, Result};

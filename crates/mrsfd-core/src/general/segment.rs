@@ -5,6 +5,7 @@ use super::equations::Equations;
 use crate::cancel::Cancel;
 use crate::dynamics::Counters;
 use crate::error::{MrsfdError, Result};
+use crate::periodic::PeriodicEquations;
 use crate::schedule::{CurrentPiece, SpeedPiece};
 use crate::segment::{solver_error, with_time, SegmentEquations};
 use nalgebra::DMatrix;
@@ -22,6 +23,15 @@ pub(super) struct Segment<'a> {
 }
 
 impl Segment<'_> {
+    /// The smallest clearance: the scale of positions in the shooting residual.
+    fn clearance(&self) -> f64 {
+        self.eq
+            .dampers
+            .iter()
+            .map(|d| d.clearance)
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// (p, ṗ) at time t from the state x (the massless journals' velocities solved for).
     pub(super) fn expand(&self, x: &[f64], t: f64) -> Result<Vec<f64>> {
         let current = |d: usize| self.currents[d].at(t);
@@ -52,6 +62,17 @@ impl SegmentEquations for Segment<'_> {
             .collect()
     }
 
+    /// The sensitivities under the step control, each row's tolerance the state's over the
+    /// clearance: the structure's undamped interior modes, which the state barely excites,
+    /// grow in the sensitivities under BDF's high orders otherwise. Measured: on the
+    /// six-element rotor of tests/python/test_general_rotor.py at 0 A, 150 rad/s, |μ| 152 at
+    /// rtol 1e-8 against 0.951 at 1e-10 (0.950928 at both under the control); on ROSS's
+    /// rotor_example on two MR dampers at its free critical speed, 1 A, Newton with such a
+    /// monodromy stalled at 2.7e-8 after 20 + 20 iterations (3.2 s to settle under the control).
+    fn sensitivity_tolerance(&self, atol_m: f64, t0: f64) -> Option<Vec<f64>> {
+        let atol = self.absolute_tolerance(atol_m, t0);
+        Some(atol.iter().map(|a| a / self.clearance()).collect())
+    }
     fn derivative(&self, t: f64, x: &[f64], out: &mut [f64]) -> Result<()> {
         let current = |d: usize| self.currents[d].at(t);
         self.eq
@@ -122,5 +143,25 @@ impl SegmentEquations for Segment<'_> {
             Some(other) => other,
             None => solver_error(t_prev, e),
         }
+    }
+}
+
+impl PeriodicEquations for Segment<'_> {
+    fn speed_at(&self, t: f64) -> f64 {
+        self.speed.at(t).speed
+    }
+
+    /// The clearance for positions, clearance × ω for velocities.
+    fn state_scale(&self, omega: f64) -> Vec<f64> {
+        let n = self.eq.dof_count();
+        (0..self.state_len())
+            .map(|i| {
+                if i < n {
+                    self.clearance()
+                } else {
+                    self.clearance() * omega.abs()
+                }
+            })
+            .collect()
     }
 }
